@@ -1,21 +1,29 @@
 """Benchmark of the 2D DEM (contract: ARCHITECTURE.md "Benchmarks").
 
-    python bench/dem2d.py --json OUT.json [--quick]
+    python bench/dem2d.py --json OUT.json [--quick] [--repeats R] [--no-itt]
+    python bench/dem2d.py --json OUT.json --threads 1,2 [--quick]    (only the thread cases)
+    python bench/dem2d.py --json OUT.json --wait-policies [--quick]  (the thread cases per OpenMP wait policy)
     python bench/dem2d.py --json OUT.json --softening-itt
 
 Cases: full time steps (contacts with every law, plates, integration, neighbour upkeep) on square-lattice
-slabs of bonded Burgers disks, 10,000 and 50,000 disks, 1 and 2 threads (median of 5 timed calls, each
-call's rate in the JSON); a plain-numpy implementation of
-the same step as the reference, in the same invocation; the wall time of an ITT of an ~11,000-disk
-specimen (100 mm disc, 0.45 mm disks, sheng2020) to the post-peak stop; and the cost of the softening
-branch: the kernel of the commit before softening bonds (12b76cb, loaded from git) against today's on the
-same brittle slab, and today's with every bond of the slab softening, interleaved call by call. Timings on a shared machine are
-noisy: compare rows of one run.
+slabs of bonded Burgers disks, 10,000 and 50,000 disks, 1 and 2 threads, against the engine of commit
+REF_COMMIT (dem2d before the shared rheology.discrete rows, extracted from git into the temp folder) in
+the same invocation: old/new calls interleaved (alternating which goes first), the median call rate and
+new/old = the median of the per-repeat ratios, with the largest relative difference of the contact forces
+after the same steps; 1 and 2 threads back to back (interleaved), with the CPU-time efficiency of the second
+thread and the load average before and after (the machine is shared: a load above the core count makes the
+2-thread numbers a statement about the neighbours, not the kernel); a plain-numpy implementation of the same
+step; the wall time of an ITT of an ~11,000-disk specimen (100 mm disc, 0.45 mm disks, sheng2020) to the
+post-peak stop; and the cost of the softening branch (every bond of the slab softening but intact, so each
+step pays the onset test) against the brittle slab and the reference engine, interleaved. Timings on a shared
+machine are noisy: compare rows of one run.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -28,6 +36,10 @@ from dem2d import params as prm  # noqa: E402
 from dem2d.engine import System  # noqa: E402
 from dem2d.fixture import make_disc_specimen  # noqa: E402
 from imaging.specimen_io import Specimen  # noqa: E402
+
+#: the commit whose dem2d engine is the reference (before the shared rheology.discrete rows)
+REF_COMMIT = "16045657d56760d5ad2bb2c7a66a6953ebd6da54"
+REPO = Path(__file__).resolve().parents[1]
 
 
 def slab(n_side, disk_mm=0.5):
@@ -46,30 +58,135 @@ def burgers_params():
     return p
 
 
-def case_engine(n_side, threads, steps, repeats=5):
-    """``repeats`` timed calls of ``steps`` steps each, one after the other on the same system; the median
-    call is reported (a two-thread step on this shared VM is stalled now and then by the other vCPU
-    being held up, which a single short timing reports as a halved rate), every call's rate is kept."""
-    s = System(slab(n_side), burgers_params(), threads=threads, time_scale=1e4, require_phases=False)
-    s.set_plates(-0.05, 0.05)
-    s.step(20)  # compile / warm caches
-    walls = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        s.step(steps)
-        walls.append(time.perf_counter() - t)
+def load_reference(commit=REF_COMMIT):
+    """The dem2d engine of ``commit`` as the package ``_ref_dem2d`` (engine, kernels, params, contacts),
+    extracted once from git into the temp folder (its numba cache stays there); None where git or the
+    commit is missing. It shares asphalt_dem (errors, jit) with the current tree."""
+    import importlib
+    import tempfile
+
+    root = Path(tempfile.gettempdir()) / f"asphalt_dem_ref2d_{commit[:12]}"
+    pkg = root / "_ref_dem2d"
+    if not (pkg / "engine.py").exists():
+        try:
+            names = subprocess.run(["git", "-C", str(REPO), "ls-tree", "--name-only", commit, "dem2d/contacts/"],
+                                   capture_output=True, text=True, check=True).stdout.split()
+            (pkg / "contacts").mkdir(parents=True, exist_ok=True)
+            for path in ["dem2d/engine.py", "dem2d/kernels.py", "dem2d/params.py"] + \
+                    [n for n in names if n.endswith(".py")]:
+                text = subprocess.run(["git", "-C", str(REPO), "show", f"{commit}:{path}"], capture_output=True,
+                                      text=True, check=True).stdout
+                (pkg / path.replace("dem2d/", "", 1)).write_text(text)
+            (pkg / "__init__.py").write_text(f'"""dem2d engine at {commit} (bench reference)."""\n')
+        except (OSError, subprocess.CalledProcessError):
+            return None
+    if str(root) not in sys.path:
+        sys.path.insert(0, str(root))
+    return importlib.import_module("_ref_dem2d.engine")
+
+
+def _timed(fn):
+    w, c = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - w, time.process_time() - c
+
+
+def _load():
+    return [round(x, 2) for x in os.getloadavg()]
+
+
+def _row(name, s, steps, threads, walls, cpus=None, **extra):
     w = float(np.median(walls))
     m = int(np.count_nonzero(s.cflag >= 0))
-    return {"name": f"bonded_burgers_{s.N // 1000}k_{threads}t", "n_particles": s.N, "n_contacts": m,
-            "steps": steps, "wall_s": w, "contact_updates_per_s": m * steps / w,
-            "particle_steps_per_s": s.N * steps / w, "threads": threads, "repeats": repeats,
-            "contact_updates_per_s_each": [m * steps / x for x in walls]}
+    r = {"name": name, "n_particles": s.N, "n_contacts": m, "steps": steps, "wall_s": w,
+         "contact_updates_per_s": m * steps / w, "particle_steps_per_s": s.N * steps / w, "threads": threads,
+         "repeats": len(walls), "spread_pct": float(100 * (max(walls) - min(walls)) / w),
+         "contact_updates_per_s_each": [m * steps / x for x in walls]}
+    if cpus is not None:
+        r["contact_updates_per_cpu_s"] = m * steps / float(np.median(cpus))
+    r.update(extra)
+    return r
+
+
+def _slab_system(engine_System, n_side, threads, params=None):
+    s = engine_System(slab(n_side), params or burgers_params(), threads=threads, time_scale=1e4,
+                      require_phases=False)
+    s.set_plates(-0.05, 0.05)
+    return s
+
+
+def _step(s, n):
+    """``s.step(n)`` on the system's own thread count (numba's count is global to the process: the
+    reference System does not set it per call)."""
+    import numba
+
+    numba.set_num_threads(s.threads)
+    s.step(n)
+
+
+def case_old_new(n_side, threads, steps, repeats, reference):
+    """The engine against the reference engine on the same slab, same laws and time step, interleaved call
+    by call (alternating which goes first); both advance the same steps from the same start, so their
+    contact forces agree to round-off (reported)."""
+    new = _slab_system(System, n_side, threads)
+    old = _slab_system(reference.System, n_side, threads)
+    assert old.dt == new.dt
+    for s in (new, old):
+        _step(s, 20)  # compile / warm caches
+    tw = {"new": [], "old": []}
+    tc = {"new": [], "old": []}
+    load0 = _load()
+    for rep in range(repeats):
+        for which in (("new", "old") if rep % 2 == 0 else ("old", "new")):
+            s = new if which == "new" else old
+            w, c = _timed(lambda: _step(s, steps))
+            tw[which].append(w)
+            tc[which].append(c)
+    ratio = np.array(tw["old"]) / np.array(tw["new"])
+    scale = np.abs(old.fn).max()
+    agree = float(max(np.abs(new.fn - old.fn).max(), np.abs(new.fs - old.fs).max()) / scale)
+    tag = f"bonded_burgers_{new.N // 1000}k_{threads}t"
+    return [_row(tag, new, steps, threads, tw["new"], tc["new"], new_over_old=float(np.median(ratio)),
+                 new_over_old_range=[float(ratio.min()), float(ratio.max())], force_max_rel_diff=agree,
+                 reference_commit=REF_COMMIT, load_average=[load0, _load()]),
+            _row(tag + "_reference", old, steps, threads, tw["old"], tc["old"], reference_commit=REF_COMMIT)]
+
+
+def case_threads(n_side, steps, repeats, threads=(1, 2)):
+    """The engine on 1 and 2 threads back to back (interleaved call by call), with the CPU-time efficiency
+    of the second thread (CPU seconds of one thread / CPU seconds of both for the same steps: 1 = the second
+    thread added no work) and the load average around the case."""
+    ss = {t: _slab_system(System, n_side, t) for t in threads}
+    for s in ss.values():
+        _step(s, 20)
+    tw = {t: [] for t in threads}
+    tc = {t: [] for t in threads}
+    load0 = _load()
+    for rep in range(repeats):
+        for t in (threads if rep % 2 == 0 else threads[::-1]):
+            w, c = _timed(lambda: _step(ss[t], steps))
+            tw[t].append(w)
+            tc[t].append(c)
+    load1 = _load()
+    out = []
+    t1 = threads[0]
+    for t in threads:
+        extra = {"load_average": [load0, load1], "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY"),
+                 "gomp_spincount": os.environ.get("GOMP_SPINCOUNT")}
+        if t != t1:
+            sp = np.array(tw[t1]) / np.array(tw[t])
+            extra.update(speedup_over_1=float(np.median(sp)), speedup_range=[float(sp.min()), float(sp.max())],
+                         cpu_efficiency=float(np.median(np.array(tc[t1]) / np.array(tc[t]))))
+        out.append(_row(f"threads_{ss[t].N // 1000}k_{t}t", ss[t], steps, t, tw[t], tc[t], **extra))
+    return out
 
 
 def numpy_reference(n_side, steps):
-    """The same bonded-Burgers step (normal and shear, plates left out) in vectorised numpy."""
+    """The same bonded-Burgers step (normal and shear, plates left out) in vectorised numpy, reading the
+    one-state rows of the class table."""
     s = System(slab(n_side), burgers_params(), threads=1, time_scale=1e4, require_phases=False)
-    P = s.P[s.ccls]
+    Pn = s.P[s.ccls, prm.C_ROW_N:prm.C_ROW_N + 7]
+    Ps = s.P[s.ccls, prm.C_ROW_S:prm.C_ROW_S + 7]
     ci, cj = s.ci, s.cj
     pos, vel, om = s.pos.copy(), s.vel.copy(), s.angv.copy()
     vel[:, 1] = -1e-3 * pos[:, 1] / np.abs(pos[:, 1]).max()
@@ -85,10 +202,10 @@ def numpy_reference(n_side, steps):
         w = om[ci] * s.rad[ci] + om[cj] * s.rad[cj]
         dun = -(vr * n).sum(1) * dt
         dus = ((vr * tt).sum(1) - w) * dt
-        fn1 = P[:, 0] * dun + P[:, 1] * ukn + P[:, 2] * fn
-        ukn = P[:, 3] * ukn + P[:, 4] * (fn1 + fn)
-        fs1 = P[:, 5] * dus + P[:, 6] * uks + P[:, 7] * fs
-        uks = P[:, 8] * uks + P[:, 9] * (fs1 + fs)
+        fn1 = Pn[:, 1] * dun + Pn[:, 3] * ukn + Pn[:, 2] * fn
+        ukn = Pn[:, 4] * ukn + Pn[:, 5] * (fn1 + fn) + Pn[:, 6] * dun
+        fs1 = Ps[:, 1] * dus + Ps[:, 3] * uks + Ps[:, 2] * fs
+        uks = Ps[:, 4] * uks + Ps[:, 5] * (fs1 + fs) + Ps[:, 6] * dus
         fn, fs = fn1, fs1
         f = -fn[:, None] * n + fs[:, None] * tt
         F = np.zeros_like(pos)
@@ -107,79 +224,32 @@ def numpy_reference(n_side, steps):
             "threads": 1}
 
 
-def _reference_kernels(rev):
-    """The kernels module of an earlier commit (``git show REV:dem2d/kernels.py``), imported as a sibling of
-    dem2d.kernels so it shares the current contact-law helpers; its ``run_steps`` has the old signature."""
-    import importlib.util
-    import subprocess
-    import tempfile
-
-    root = Path(__file__).resolve().parents[1]
-    src = subprocess.run(["git", "show", f"{rev}:dem2d/kernels.py"], cwd=root, check=True, capture_output=True,
-                         text=True).stdout
-    d = Path(tempfile.gettempdir()) / f"dem2d_ref_kernels_{rev}"  # one folder per commit: numba's cache
-    d.mkdir(exist_ok=True)                                          # of it is reused by the next run
-    f = d / "kernels_ref.py"
-    if not f.exists() or f.read_text() != src:
-        f.write_text(src)
-    spec = importlib.util.spec_from_file_location("dem2d.kernels_ref", f)
-    mod = importlib.util.module_from_spec(spec)
-    mod.__package__ = "dem2d"
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def case_softening_cost(n_side, steps, repeats=15, ref_rev="12b76cb"):
-    """What the softening branch costs: the kernel before softening existed (commit ``ref_rev``) against
-    today's on the same brittle slab, and today's with the slab's class softening (every bond intact, so
-    each step pays the onset test), interleaved call by call (median of ``repeats``)."""
-    from dem2d import kernels as K
-
-    old = _reference_kernels(ref_rev)
+def case_softening_cost(n_side, steps, repeats, reference):
+    """What the softening branch costs: the engine on the brittle slab, on the slab with every bond
+    softening (intact, so each step pays the onset test), and the reference engine on the brittle slab,
+    interleaved call by call (median of ``repeats``)."""
     brittle = burgers_params()
     soft = burgers_params()
     c = soft["classes"]["mortar"]
     r_bond = 0.5e-3
-    gI, _ = prm.min_fracture_energy_J_m2(soft, "mortar", r_bond, 0.05)
-    c.update(softening="bilinear", fracture_energy_J_m2=2 * gI, tensile_strength_Pa=1e9, shear_strength_Pa=2e9)
+    c.update(softening="bilinear", tensile_strength_Pa=1e9, shear_strength_Pa=2e9)
     gI, _ = prm.min_fracture_energy_J_m2(soft, "mortar", r_bond, 0.05)
     c["fracture_energy_J_m2"] = 2 * gI
-    systems = {name: System(slab(n_side), p, threads=1, time_scale=1e4, require_phases=False)
-               for name, p in (("before", brittle), ("brittle", brittle), ("softening", soft))}
-
-    def call(name, s, n):
-        s.W[K.W_HASEXT] = 0.0
-        if name == "before":
-            old.run_steps(n, s.dt, s.pos, s.vel, s.angv, s.rad, s.minv, s.iinv, s.ci, s.cj, s.ccls, s.cflag, s.fn,
-                          s.fs, s.ukn, s.uks, s.P, s.chunk, s.plo, s.phi, s.fbuf, s.W, s.fsw, s.brk_t, s.brk_x,
-                          s.brk_y, s.brk_mode, s.A, s.fext)
-        else:
-            K.run_steps(n, s.dt, s.pos, s.vel, s.angv, s.rad, s.minv, s.iinv, s.ci, s.cj, s.ccls, s.cflag, s.fn,
-                        s.fs, s.ukn, s.uks, s.P, s.chunk, s.plo, s.phi, s.fbuf, s.W, s.fsw, s.brk_t, s.brk_x,
-                        s.brk_y, s.brk_mode, s.A, s.fext, s.dn, s.ds, s.kap)
-
-    for name, s in systems.items():
-        s.set_plates(-0.05, 0.05)
-        call(name, s, 20)  # compile / warm caches
+    systems = {"brittle": _slab_system(System, n_side, 1, brittle),
+               "softening": _slab_system(System, n_side, 1, soft)}
+    if reference is not None:
+        systems["reference"] = _slab_system(reference.System, n_side, 1, brittle)
+    for s in systems.values():
+        _step(s, 20)
     walls = {name: [] for name in systems}
-    for _ in range(repeats):
-        for name, s in systems.items():
-            t = time.perf_counter()
-            call(name, s, steps)
-            walls[name].append(time.perf_counter() - t)
-    out = []
-    same = bool(np.array_equal(systems["before"].fn, systems["brittle"].fn))
+    names = list(systems)
+    for rep in range(repeats):
+        for name in (names if rep % 2 == 0 else names[::-1]):
+            w, _ = _timed(lambda: _step(systems[name], steps))
+            walls[name].append(w)
     intact = int(np.count_nonzero((systems["softening"].kap == 0) & (systems["softening"].cflag == 1)))
-    for name, s in systems.items():
-        w = float(np.median(walls[name]))
-        m = int(np.count_nonzero(s.cflag >= 0))
-        out.append({"name": f"kernel_{name}_{s.N // 1000}k_1t", "n_particles": s.N, "n_contacts": m, "steps": steps,
-                    "wall_s": w, "contact_updates_per_s": m * steps / w, "particle_steps_per_s": s.N * steps / w,
-                    "threads": 1, "repeats": repeats, "reference_commit": ref_rev if name == "before" else None,
-                    "contact_updates_per_s_each": [m * steps / x for x in walls[name]],
-                    "contact_updates_per_s_best": m * steps / min(walls[name]),
-                    "brittle_forces_bitwise_equal_to_before": same, "softening_bonds_intact": intact})
-    return out
+    return [_row(f"kernel_{name}_{s.N // 1000}k_1t", s, steps, 1, walls[name], softening_bonds_intact=intact,
+                 reference_commit=REF_COMMIT if name == "reference" else None) for name, s in systems.items()]
 
 
 def case_itt(diameter_mm, disk_mm, threads, steps_per_disk=None):
@@ -243,68 +313,129 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", required=True, help="output JSON")
     ap.add_argument("--quick", action="store_true", help="small cases only (a fast check of the bench)")
+    ap.add_argument("--repeats", type=int, default=None, help="interleaved repeats per old/new or thread case")
+    ap.add_argument("--threads", default=None, help="only the thread cases, e.g. 1,2 (back to back)")
+    ap.add_argument("--wait-policies", action="store_true",
+                    help="the thread cases once per OpenMP wait policy (a subprocess each, rounds interleaved)")
     ap.add_argument("--softening-itt", action="store_true",
                     help="only the brittle vs softening ITT study (post-peak travel against G/G_min)")
+    ap.add_argument("--no-itt", action="store_true", help="leave out the ITT wall-time cases")
     a = ap.parse_args(argv)
     if a.softening_itt:
         rows = softening_itt()
         Path(a.json).parent.mkdir(parents=True, exist_ok=True)
         Path(a.json).write_text(json.dumps({"softening_itt": rows}, indent=2) + "\n")
         return 0
+    print(f"load average (1, 5, 15 min) at start: {_load()} on {os.cpu_count()} cores", flush=True)
+    if a.wait_policies:
+        return _wait_policies(a)
+    rep = a.repeats or (5 if a.quick else 9)
     cases = []
-    if a.quick:
-        plan = [("engine", 50, 1, 400), ("engine", 50, 2, 400), ("ref", 50, 60), ("soft", 50, 200),
-                ("itt", 30.0, 0.5, 1, None)]
-    else:
-        plan = [("engine", 100, 1, 1500), ("engine", 100, 2, 1500), ("engine", 224, 1, 300),
-                ("engine", 224, 2, 300), ("ref", 100, 40), ("itt", 100.0, 0.45, 1, None),
-                ("itt", 100.0, 0.45, 2, None), ("soft", 100, 500)]
-    for p in plan:
-        if p[0] == "engine":
-            c = case_engine(p[1], p[2], p[3])
-        elif p[0] == "ref":
-            c = numpy_reference(p[1], p[2])
-        elif p[0] == "soft":
-            cs = case_softening_cost(p[1], p[2])
+    if a.threads:
+        ts = tuple(int(x) for x in a.threads.split(","))
+        for n_side, steps in ([(100, 300)] if a.quick else [(100, 1500), (224, 300)]):
+            cs = case_threads(n_side, steps, rep, ts)
+            cases += cs
             for c in cs:
+                _print(c)
+        return _finish(cases, a)
+    reference = load_reference()
+    if reference is None:
+        print(f"old/new pairs skipped: git cannot show the reference commit {REF_COMMIT[:12]} here")
+    if a.quick:
+        plan = [("oldnew", 50, 1, 400), ("oldnew", 50, 2, 400), ("threads", 50, 400), ("ref", 50, 60),
+                ("soft", 50, 200), ("itt", 30.0, 0.5, 1, None)]
+    else:
+        plan = [("oldnew", 100, 1, 1500), ("oldnew", 100, 2, 1500), ("oldnew", 224, 1, 300),
+                ("oldnew", 224, 2, 300), ("threads", 100, 1500), ("threads", 224, 300), ("ref", 100, 40),
+                ("itt", 100.0, 0.45, 1, None), ("itt", 100.0, 0.45, 2, None), ("soft", 100, 500)]
+    if a.no_itt:
+        plan = [p for p in plan if p[0] != "itt"]
+    for p in plan:
+        if p[0] == "oldnew":
+            if reference is None:
+                continue
+            cs = case_old_new(p[1], p[2], p[3], rep, reference)
+        elif p[0] == "threads":
+            cs = case_threads(p[1], p[2], rep)
+        elif p[0] == "ref":
+            cs = [numpy_reference(p[1], p[2])]
+        elif p[0] == "soft":
+            cs = case_softening_cost(p[1], p[2], max(rep, 9), reference)
+        else:
+            cs = [case_itt(p[1], p[2], p[3], p[4])]
+        for c in cs:
+            cases.append(c)
+            _print(c)
+        if p[0] == "soft":
+            b = {x["name"].split("_")[1]: x["contact_updates_per_s"] for x in cs}
+            print(f"softening branch cost, {cs[0]['n_particles']} disks (median call): softening (intact bonds)"
+                  f" / brittle = {b['softening'] / b['brittle']:.3f}"
+                  + (f", brittle / reference = {b['brittle'] / b['reference']:.3f}" if "reference" in b else ""),
+                  flush=True)
+    return _finish(cases, a)
+
+
+def _wait_policies(a):
+    """The thread cases in a subprocess per wait policy (the policy must be set before OpenMP starts),
+    rounds interleaved: libgomp's default spin, a short spin then sleep, and passive waiting."""
+    import tempfile
+
+    policies = {"passive": {"OMP_WAIT_POLICY": "PASSIVE"}, "spin10k": {"GOMP_SPINCOUNT": "10000"},
+                "active": {"OMP_WAIT_POLICY": "ACTIVE"}}
+    rounds = 2 if a.quick else 3
+    cases = []
+    for r in range(rounds):
+        for name, env in (policies.items() if r % 2 == 0 else reversed(policies.items())):
+            e = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")}
+            e.update(env)
+            with tempfile.NamedTemporaryFile(suffix=".json") as tf:
+                cmd = [sys.executable, __file__, "--json", tf.name, "--threads", "1,2"] + (["--quick"] if a.quick else []) \
+                    + (["--repeats", str(a.repeats)] if a.repeats else [])
+                subprocess.run(cmd, env=e, check=True, stdout=subprocess.DEVNULL)
+                cs = json.loads(Path(tf.name).read_text())["cases"]
+            for c in cs:
+                c["name"] = f"{c['name']}_{name}"
+                c["wait_policy"] = name
+                c["round"] = r
                 cases.append(c)
                 _print(c)
-            for key in ("contact_updates_per_s", "contact_updates_per_s_best"):
-                b = {x["name"].split("_")[1]: x[key] for x in cs}
-                print(f"softening branch cost, {cs[0]['n_particles']} disks ({'median' if key[-4:] != 'best' else 'best'}"
-                      f" call): brittle now / before = {b['brittle'] / b['before']:.3f}, softening (intact bonds)"
-                      f" / brittle = {b['softening'] / b['brittle']:.3f}", flush=True)
-            print(f"brittle forces bitwise equal to before: {cs[0]['brittle_forces_bitwise_equal_to_before']}")
-            continue
-        else:
-            c = case_itt(p[1], p[2], p[3], p[4])
-        cases.append(c)
-        _print(c)
+    for name in policies:
+        for n in sorted({c["n_particles"] for c in cases}):
+            sp = [c["speedup_over_1"] for c in cases if c["wait_policy"] == name and c["n_particles"] == n
+                  and "speedup_over_1" in c]
+            r1 = [c["contact_updates_per_s"] for c in cases if c["wait_policy"] == name and c["n_particles"] == n
+                  and c["threads"] == 1]
+            print(f"wait policy {name:>8}, {n} disks: 2-thread speed-up per round {' '.join(f'{x:.2f}' for x in sp)}"
+                  f", 1-thread {' '.join(f'{x / 1e6:.0f}' for x in r1)} M contact-upd/s", flush=True)
     return _finish(cases, a)
 
 
 def _print(c):
-    print(f"{c['name']:<34} N={c['n_particles']:>6} M={c['n_contacts']:>6} steps={c['steps']:>7} "
-          f"wall={c['wall_s']:8.2f}s  {c['contact_updates_per_s'] / 1e6:7.2f} M contact-upd/s  "
-          f"{c['particle_steps_per_s'] / 1e6:6.2f} M particle-steps/s  threads={c['threads']}"
-          + (f"  (calls: {' '.join(f'{x / 1e6:.0f}' for x in c['contact_updates_per_s_each'])})"
-             if "contact_updates_per_s_each" in c else ""), flush=True)
+    extra = ""
+    if "new_over_old" in c:
+        extra += f"  new/old {c['new_over_old']:.3f} ({c['new_over_old_range'][0]:.2f}-{c['new_over_old_range'][1]:.2f})" \
+                 f"  forces agree {c['force_max_rel_diff']:.1e}"
+    if "speedup_over_1" in c:
+        extra += f"  speed-up {c['speedup_over_1']:.2f} ({c['speedup_range'][0]:.2f}-{c['speedup_range'][1]:.2f})" \
+                 f"  cpu-eff {c['cpu_efficiency']:.2f}"
+    if "load_average" in c:
+        extra += f"  load {c['load_average'][0][0]:.1f}->{c['load_average'][1][0]:.1f}"
+    print(f"{c['name']:<38} N={c['n_particles']:>6} M={c['n_contacts']:>6} steps={c['steps']:>6} "
+          f"wall={c['wall_s']:7.3f}s {c['contact_updates_per_s'] / 1e6:7.2f} M contact-upd/s "
+          f"{c['particle_steps_per_s'] / 1e6:6.2f} M p-steps/s t={c['threads']}"
+          + (f" spread {c['spread_pct']:.0f}%" if "spread_pct" in c else "") + extra, flush=True)
 
 
 def _finish(cases, a):
-    by = {c["name"]: c for c in cases}
-    for k in list(by):
-        if k.endswith("_1t") and k.replace("_1t", "_2t") in by and k.startswith("bonded"):
-            print(f"speed-up on 2 threads, {k[:-3]}: "
-                  f"{by[k.replace('_1t', '_2t')]['contact_updates_per_s'] / by[k]['contact_updates_per_s']:.2f}×")
-    ref = [c for c in cases if c["name"].startswith("reference")]
-    eng = [c for c in cases if c["name"].startswith("bonded") and c["n_particles"] == (ref[0]["n_particles"] if ref else -1)]
+    ref = [c for c in cases if c["name"].startswith("reference_numpy")]
+    eng = [c for c in cases if c["name"].startswith("bonded") and c["threads"] == 1
+           and c["n_particles"] == (ref[0]["n_particles"] if ref else -1)]
     if ref and eng:
-        print(f"numba / numpy reference (1 thread): {eng[0]['contact_updates_per_s'] / ref[0]['contact_updates_per_s']:.1f}×")
-    print("for reference (PERFORMANCE.md, this machine): LAMMPS gran/hooke/history ~14 M contact updates per "
-          "CPU-s, bpm/rotational ~3 M bond updates per CPU-s")
+        print(f"numba / numpy reference (1 thread): {eng[0]['contact_updates_per_s'] / ref[0]['contact_updates_per_s']:.1f}x")
+    print(f"load average (1, 5, 15 min) at the end: {_load()} on {os.cpu_count()} cores")
     Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.json).write_text(json.dumps({"cases": cases}, indent=2) + "\n")
+    Path(a.json).write_text(json.dumps({"cases": cases, "load_average_end": _load()}, indent=2) + "\n")
     return 0
 
 

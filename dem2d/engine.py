@@ -82,8 +82,6 @@ class System:
         M = len(ci)
         self.fn = np.zeros(M)
         self.fs = np.zeros(M)
-        self.ukn = np.zeros(M)
-        self.uks = np.zeros(M)
         self.brk_t = np.zeros(M)
         self.brk_x = np.zeros(M)
         self.brk_y = np.zeros(M)
@@ -113,6 +111,12 @@ class System:
         self.time_scale = float(time_scale)
         self.damping = float(params.get("damping", 0.0) if damping is None else damping)
         self._set_dt(dt, safety, check_dt)
+        # the law's internal states per direction, as many as the largest row of the used classes needs
+        # (a frictional contact keeps its reference overlap in ukn[:, 0])
+        self.ukn = np.zeros((M, prm.n_states(self.P)))
+        self.uks = np.zeros((M, prm.n_states(self.P)))
+        # stored-energy forms of the laws (springs only: independent of dt and the time scale)
+        self.eform = prm.energy_forms(self.params, self.used, self.thickness, self.rap_pct)
         self.W = np.zeros(K.NW)
         self.W[K.W_YTOP] = float((self.pos[:, 1] + self.rad).max())
         self.W[K.W_YBOT] = float((self.pos[:, 1] - self.rad).min())
@@ -237,7 +241,7 @@ class System:
         M = len(src)
 
         def carry(a, fill=0):
-            out = np.full(M, fill, dtype=a.dtype)
+            out = np.full((M,) + a.shape[1:], fill, dtype=a.dtype)
             out[old] = a[so]
             return out
 
@@ -277,19 +281,17 @@ class System:
     def energies(self):
         """Energy budget (J): plate work = stored + kinetic + damping + contact dissipation + plate friction."""
         q = self.ccls
-        e = self.elems[q]
-        act = self.cflag >= 0
         bonded = self.cflag == 1
+        act = self.cflag >= 0
         stored = np.zeros(len(q))
-        for off, f, uk in ((0, self.fn, self.ukn), (4, self.fs, self.uks)):
-            Km, Kk = e[:, off], e[:, off + 2]
-            kel = np.where(np.isfinite(Kk), Kk, 0.0)  # a linear law has no Kelvin element (uk stays 0)
-            s = np.where(bonded, f ** 2 / (2 * Km) + 0.5 * kel * uk ** 2, 0.0)
-            stored += s
+        for k, (f, u) in enumerate(((self.fn, self.ukn), (self.fs, self.uks))):
+            x = np.concatenate([f[:, None], u], 1)  # (F, u₀, …) per contact
+            Q = self.eform[q, k, :x.shape[1], :x.shape[1]]
+            stored += np.where(bonded, 0.5 * np.einsum("ca,cab,cb->c", x, Q, x), 0.0)
         coh = self.cohesive_stored()
         stored += coh
-        kel = self.P[q, 10]
-        ksl = self.P[q, 11]
+        kel = self.P[q, prm.C_KN]
+        ksl = self.P[q, prm.C_KS]
         fr = (self.cflag == 0) & act
         stored += np.where(fr & (self.fn > 0), self.fn ** 2 / (2 * kel), 0.0)
         stored += np.where(fr, self.fs ** 2 / (2 * ksl), 0.0)
@@ -328,7 +330,7 @@ class System:
         out = np.zeros(len(self.ccls))
         if np.any(m):
             Q = P[m]
-            out[m] = soft.cohesive_stored(self.dn[m], self.ds[m], self.kap[m], Q[:, 13], Q[:, 14],
+            out[m] = soft.cohesive_stored(self.dn[m], self.ds[m], self.kap[m], Q[:, prm.C_TN], Q[:, prm.C_TS],
                                           Q[:, soft.C_DCN], Q[:, soft.C_DCS], Q[:, soft.C_SHAPE])
         return out
 
@@ -382,6 +384,13 @@ class System:
                 setattr(self, k, np.zeros(len(self.ci)))
             else:
                 raise InputError(f"the checkpoint lacks '{k}'", field=k, fix="run without --resume")
+        ns = prm.n_states(self.P)
+        for k in ("ukn", "uks"):  # a one-state checkpoint from before the rows: one column
+            u = getattr(self, k).reshape(len(self.ci), -1)
+            if u.shape[1] > ns:
+                raise InputError(f"the checkpoint's '{k}' has {u.shape[1]} states, the laws {ns}", field=k,
+                                 fix="resume with the parameters of the run, or run without --resume")
+            setattr(self, k, np.ascontiguousarray(np.pad(u, ((0, 0), (0, ns - u.shape[1])))))
         if self.A.size < K.NA:  # older accumulator layout: new entries start at zero
             self.A = np.concatenate([self.A, np.zeros(K.NA - self.A.size)])
         self.steps = int(d["steps"])

@@ -3,8 +3,11 @@
 Layout (structure of arrays, float64 positions: a step's displacement is far below float32 resolution):
 particles ``pos[N,2]``, ``vel[N,2]``, ``angv[N]``, ``rad[N]``, ``minv[N]`` (1/mass), ``iinv[N]``;
 contacts ``ci, cj`` (int32, sorted by i then j), ``ccls`` (class id), ``cflag`` (1 bonded, 0 frictional,
--1 unused), per-contact state ``fn`` (normal force, compression positive), ``fs`` (shear force), ``ukn``,
-``uks`` (Kelvin displacements; for a frictional contact ``ukn`` is its reference overlap). Class parameters are rows of ``P`` (see params.NCOL).
+-1 unused), per-contact state ``fn`` (normal force, compression positive), ``fs`` (shear force), ``ukn[M, S]``,
+``uks[M, S]`` (the law's internal states per direction, S the most any class's row carries; for a frictional
+contact ``ukn[c, 0]`` is its reference overlap). Class parameters are rows of ``P`` (columns named in
+params: ``C_*``), the law's rheology.discrete row per direction from ``C_ROW_N`` and ``C_ROW_S``: the
+kernel steps every linear law by its row and never branches on the law (contacts/__init__.py).
 
 Race freedom: contacts are split into contiguous chunks (one per thread, ``chunk``); chunk k adds its
 forces to its own buffer ``fbuf[k]``; the integration pass sums the buffers per particle. Chunk k touches
@@ -40,8 +43,8 @@ from numba import prange  # noqa: E402
 
 from asphalt_dem.jit import njit, pnjit  # noqa: E402
 
-from .contacts import law_step  # noqa: E402
-from .contacts.softening import soft_step  # noqa: E402
+from .contacts.softening import C_DCN, C_DCS, C_P, C_SHAPE, C_XEND, soft_step  # noqa: E402
+from .params import C_KN, C_KS, C_MU, C_ROW_N as RN, C_ROW_S as RS, C_TN, C_TS  # noqa: E402
 
 # wall/scalar state vector ``W`` (float64):
 W_YTOP, W_YBOT, W_VTOP, W_VBOT, W_KW, W_KSW, W_MUW, W_DAMP, W_TIME, W_FTOP, W_FBOT, W_HASEXT = range(12)
@@ -104,26 +107,41 @@ def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, 
                 fn0 = fn[c]
                 fs0 = fs[c]
                 if fl == 1:
-                    fn1, ukn1 = law_step(fn0, ukn[c], dun, P[q, 0], P[q, 1], P[q, 2], P[q, 3], P[q, 4])
-                    fs1, uks1 = law_step(fs0, uks[c], dus, P[q, 5], P[q, 6], P[q, 7], P[q, 8], P[q, 9])
+                    # the law's trial forces: F⁺ = a_du·Δu + a_f·F + Σₑ aₑ·uₑ (rheology.discrete rows; a
+                    # one-state row, Burgers, takes the straight line)
+                    nsn = int(P[q, RN])
+                    nss = int(P[q, RS])
+                    if nsn == 1:
+                        fn1 = P[q, RN + 1] * dun + P[q, RN + 3] * ukn[c, 0] + P[q, RN + 2] * fn0
+                    else:
+                        fn1 = P[q, RN + 1] * dun + P[q, RN + 2] * fn0
+                        for e in range(nsn):
+                            fn1 += P[q, RN + 3 + 4 * e] * ukn[c, e]
+                    if nss == 1:
+                        fs1 = P[q, RS + 1] * dus + P[q, RS + 3] * uks[c, 0] + P[q, RS + 2] * fs0
+                    else:
+                        fs1 = P[q, RS + 1] * dus + P[q, RS + 2] * fs0
+                        for e in range(nss):
+                            fs1 += P[q, RS + 3 + 4 * e] * uks[c, e]
+                    # the displacement increments the law takes (less the cohesive element's, below)
+                    dul_n = dun
+                    dul_s = dus
                     mode = 0
                     wk = 0.0
-                    if P[q, 15] != 0.0 and (kap[c] > 0.0 or -fn1 > P[q, 13] or abs(fs1) > P[q, 14] or (
-                            P[q, 18] < 1e200 and (max(-fn1, 0.0) / P[q, 13]) ** P[q, 18]
-                            + (abs(fs1) / P[q, 14]) ** P[q, 18] > 1.0)):
+                    if P[q, C_SHAPE] != 0.0 and (kap[c] > 0.0 or -fn1 > P[q, C_TN] or abs(fs1) > P[q, C_TS] or (
+                            P[q, C_P] < 1e200 and (max(-fn1, 0.0) / P[q, C_TN]) ** P[q, C_P]
+                            + (abs(fs1) / P[q, C_TS]) ** P[q, C_P] > 1.0)):
                         # softening bond, damaged or at its onset: cohesive element in series with the law
                         # (an intact one inside its onset surface keeps the law's forces: no call)
                         fs_tr = fs1
                         fn1, fs1, dn1, ds1, kap1, broken, smode, wk = soft_step(
-                            fn0, fs0, fn1, fs1, dn[c], ds[c], kap[c], P[q, 0], P[q, 5], P[q, 13], P[q, 14],
-                            P[q, 16], P[q, 17], P[q, 15], P[q, 18], P[q, 19])
-                        # the law carries the series force: its Kelvin state from the corrected force
-                        # (only where the element moved: an intact bond keeps the law's own update, so
-                        # it stays bitwise the brittle bond)
-                        if dn1 != dn[c]:
-                            ukn1 = P[q, 3] * ukn[c] + P[q, 4] * (fn1 + fn0)
-                        if ds1 != ds[c]:
-                            uks1 = P[q, 8] * uks[c] + P[q, 9] * (fs1 + fs0)
+                            fn0, fs0, fn1, fs1, dn[c], ds[c], kap[c], P[q, RN + 1], P[q, RS + 1], P[q, C_TN],
+                            P[q, C_TS], P[q, C_DCN], P[q, C_DCS], P[q, C_SHAPE], P[q, C_P], P[q, C_XEND])
+                        # the law carries the series force; its states step with the corrected force and
+                        # the increment less the element's opening (where the element did not move, the
+                        # force is the law's own: the bond stays bitwise the brittle one)
+                        dul_n = dun + (dn1 - dn[c])
+                        dul_s = dus - (ds1 - ds[c])
                         dn[c] = dn1
                         ds[c] = ds1
                         kap[c] = kap1
@@ -132,9 +150,9 @@ def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, 
                             # friction takes over from the law's trial shear (capped below), as at a
                             # brittle break: G = G_min is then the brittle bond, also in compression
                             fs1 = fs_tr
-                    elif -fn1 > P[q, 13]:
+                    elif -fn1 > P[q, C_TN]:
                         mode = 1  # tensile
-                    elif abs(fs1) > P[q, 14]:
+                    elif abs(fs1) > P[q, C_TS]:
                         mode = 2  # shear
                     if mode > 0:
                         cflag[c] = 0
@@ -143,32 +161,47 @@ def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, 
                         brk_x[c] = pos[i, 0] + nx * rad[i]
                         brk_y[c] = pos[i, 1] + ny * rad[i]
                         # the frictional contact takes over at the current geometry and force: its
-                        # reference overlap ov0 (kept in ukn) makes the normal force continuous (a
-                        # viscous bond has crept: k_el × geometric overlap would jump far above it)
+                        # reference overlap ov0 (kept in state 0 of ukn) makes the normal force continuous
+                        # (a viscous bond has crept: k_el × geometric overlap would jump far above it)
                         ov = rad[i] + rad[j] - d
                         if fn1 > 0.0:
-                            ukn1 = ov - fn1 / P[q, 10]
+                            ukn[c, 0] = ov - fn1 / P[q, C_KN]
                         else:
                             fn1 = 0.0
-                            ukn1 = ov
-                        cap = P[q, 12] * fn1
+                            ukn[c, 0] = ov
+                        for e in range(1, ukn.shape[1]):
+                            ukn[c, e] = 0.0
+                        for e in range(uks.shape[1]):
+                            uks[c, e] = 0.0
+                        cap = P[q, C_MU] * fn1
                         if fs1 > cap:
                             fs1 = cap
                         elif fs1 < -cap:
                             fs1 = -cap
-                        uks1 = 0.0
-                    ukn[c] = ukn1
-                    uks[c] = uks1
+                    else:
+                        # the states: uₑ⁺ = bₑ·uₑ + gₑ·(F⁺ + F) + hₑ·Δu
+                        if nsn == 1:
+                            ukn[c, 0] = P[q, RN + 4] * ukn[c, 0] + P[q, RN + 5] * (fn1 + fn0) + P[q, RN + 6] * dul_n
+                        else:
+                            for e in range(nsn):
+                                r = RN + 3 + 4 * e
+                                ukn[c, e] = P[q, r + 1] * ukn[c, e] + P[q, r + 2] * (fn1 + fn0) + P[q, r + 3] * dul_n
+                        if nss == 1:
+                            uks[c, 0] = P[q, RS + 4] * uks[c, 0] + P[q, RS + 5] * (fs1 + fs0) + P[q, RS + 6] * dul_s
+                        else:
+                            for e in range(nss):
+                                r = RS + 3 + 4 * e
+                                uks[c, e] = P[q, r + 1] * uks[c, e] + P[q, r + 2] * (fs1 + fs0) + P[q, r + 3] * dul_s
                     wf += wk
                 else:
-                    ov = rad[i] + rad[j] - d - ukn[c]  # ukn: reference overlap (0 for a new contact)
+                    ov = rad[i] + rad[j] - d - ukn[c, 0]  # state 0: reference overlap (0 for a new contact)
                     if ov <= 0.0:
                         fn1 = 0.0
                         fs1 = 0.0
                     else:
-                        fn1 = P[q, 10] * ov
-                        fs1 = fs0 + P[q, 11] * dus
-                        cap = P[q, 12] * fn1
+                        fn1 = P[q, C_KN] * ov
+                        fs1 = fs0 + P[q, C_KS] * dus
+                        cap = P[q, C_MU] * fn1
                         if fs1 > cap:
                             fs1 = cap
                         elif fs1 < -cap:

@@ -36,8 +36,16 @@ from . import contacts
 
 CLASSES = ("agg_same", "rap_same", "agg_agg", "agg_rap", "rap_rap", "mortar", "agg_mortar", "rap_mortar")
 CLASS_ID = {c: i for i, c in enumerate(CLASSES)}
-NCOL = 20  # class-table columns: 0-4 normal law, 5-9 shear law, 10 kn_fric, 11 ks_fric, 12 mu, 13 Tn, 14 Ts,
-# 15-19 the softening bond (contacts/softening.py: shape, δcn, δcs, mixed-mode exponent, κ_end; 15 = 0: brittle)
+#: class-table columns, read by these names (the kernel, the engine, softening): 10 instantaneous normal
+#: stiffness (the frictional contact's, and the reference overlap at a break), 11 shear, 12 friction, 13/14
+#: tensile/shear bond strength (N), 15-19 the softening bond (contacts/softening.py: shape, δcn, δcs,
+#: mixed-mode exponent, κ_end; shape 0 = brittle), then the law's rheology.discrete row per direction
+#: (normal, shear: NCOEF numbers each). Columns 0-9 are free (the law's five numbers before the rows; kept
+#: free so that the named columns kept their positions).
+C_KN, C_KS, C_MU, C_TN, C_TS = 10, 11, 12, 13, 14
+C_ROW_N = 20
+C_ROW_S = C_ROW_N + contacts.NCOEF
+NCOL = C_ROW_S + contacts.NCOEF
 
 
 def class_of(pi, pj, same_grain):
@@ -317,19 +325,31 @@ def _check_softening(c, name, path):
                              fix="give the bond strength in Pa")
 
 
-def _soft_class(d, class_name, r_bond_m, thickness_m, rap_pct):
-    """(shape, Ft, Ts, kn_inst, ks_inst, area, mixed-mode exponent p) of a class (SI, forces in N)."""
-    from .contacts import softening as soft
-
+def _law_params(d, class_name, thickness_m, rap_pct, time_scale=1.0):
+    """(law module, its coefficients in SI) of a class: per metre of thickness times the thickness, the
+    stiffnesses (``law.STIFFNESS``) times the RAP bond factor where the class is one of the
+    ``rap_factor_classes``, the viscosities (``law.VISCOUS``) divided by ``time_scale``. A list-valued
+    coefficient (gk:N) stays a list."""
     c = d["classes"][class_name]
     law = contacts.get(c["law"])
     f = rap_factor(d, rap_pct) if class_name in set(d.get("rap_factor_classes", [])) else 1.0
     p = {}
     for k in law.PARAMS:
-        v = float(c[k]) * thickness_m
-        if k.startswith("K") or k in ("kn", "ks"):
+        v = np.asarray(c[k], float) * thickness_m
+        if k in law.VISCOUS:
+            v = v / time_scale
+        if k in law.STIFFNESS:
             v = v * f
-        p[k] = v
+        p[k] = float(v) if v.ndim == 0 else v
+    return law, p
+
+
+def _soft_class(d, class_name, r_bond_m, thickness_m, rap_pct):
+    """(shape, Ft, Ts, kn_inst, ks_inst, area, mixed-mode exponent p) of a class (SI, forces in N)."""
+    from .contacts import softening as soft
+
+    c = d["classes"][class_name]
+    law, p = _law_params(d, class_name, thickness_m, rap_pct)
     _, _, (kn, ks) = law.coefficients(p, 1.0)  # instantaneous stiffnesses do not depend on dt
     area = 2.0 * float(r_bond_m) * thickness_m
     Ft = float(c.get("tensile_strength_Pa", math.inf)) * area
@@ -374,44 +394,36 @@ def rap_factor(d, rap_pct):
 
 
 def build_table(d, used, dt, thickness_m, r_bond_m, time_scale=1.0, rap_pct=0.0):
-    """The float64 class table [n_classes, NCOL] and per-class element info for energy bookkeeping.
+    """The float64 class table [n_classes, NCOL] (columns: the ``C_*`` names above) and per-class element
+    info: ``elems`` [n_classes, 8] = (Km, Cm, Kk, Ck) normal then shear (Maxwell part, first Kelvin element; a
+    summary), ``kdt`` [n_classes, 2] the instantaneous stiffnesses (for the critical time step), the RAP factor.
 
     ``time_scale``: the loading runs ``time_scale`` times faster than in the lab, so every viscosity is
     divided by it (relaxation times shrink with the loading time: Deborah numbers are kept).
     ``r_bond_m[c]``: the radius used for the bond strength of class c.
     """
     P = np.zeros((len(CLASSES), NCOL))
-    elems = np.zeros((len(CLASSES), 8))  # Km_n, Cm_n, Kk_n, Ck_n, Km_s, ... for stored energy
+    elems = np.zeros((len(CLASSES), 8))
     elems[:] = np.inf
-    kdt = np.zeros((len(CLASSES), 2))  # instantaneous stiffness n, s (for the critical time step)
+    kdt = np.zeros((len(CLASSES), 2))
     fac = rap_factor(d, rap_pct)
     mu_rap = rap_friction(d, rap_pct)  # every class without its own "friction"
-    fac_classes = set(d.get("rap_factor_classes", []))
     for name in used:
         if name not in d["classes"]:
             raise InputError(f"the specimen has '{name}' contacts but the parameters do not define that class",
                              field=f"classes.{name}", fix=f"add '{name}' (or start from \"base\": \"sheng2020\")")
-        c = dict(d["classes"][name])
-        law = contacts.get(c["law"])
-        f = fac if name in fac_classes else 1.0
-        p = {}
-        for k in law.PARAMS:
-            v = float(c[k]) * thickness_m
-            if k in getattr(law, "VISCOUS", ()):
-                v = v / time_scale
-            if k.startswith("K") or k in ("kn", "ks"):
-                v = v * f
-            p[k] = v
-        n5, s5, (kn_el, ks_el) = law.coefficients(p, dt)
+        c = d["classes"][name]
+        law, p = _law_params(d, name, thickness_m, rap_pct, time_scale)
+        row_n, row_s, (kn_el, ks_el) = law.coefficients(p, dt)
         i = CLASS_ID[name]
-        P[i, 0:5] = n5
-        P[i, 5:10] = s5
-        P[i, 10] = kn_el
-        P[i, 11] = ks_el
-        P[i, 12] = float(c["friction"]) if "friction" in c else (mu_rap if mu_rap is not None else 0.0)
+        P[i, C_ROW_N:C_ROW_N + contacts.NCOEF] = row_n
+        P[i, C_ROW_S:C_ROW_S + contacts.NCOEF] = row_s
+        P[i, C_KN] = kn_el
+        P[i, C_KS] = ks_el
+        P[i, C_MU] = float(c["friction"]) if "friction" in c else (mu_rap if mu_rap is not None else 0.0)
         area = 2.0 * r_bond_m[i] * thickness_m
-        P[i, 13] = float(c.get("tensile_strength_Pa", math.inf)) * area
-        P[i, 14] = float(c.get("shear_strength_Pa", math.inf)) * area
+        P[i, C_TN] = float(c.get("tensile_strength_Pa", math.inf)) * area
+        P[i, C_TS] = float(c.get("shear_strength_Pa", math.inf)) * area
         if c.get("softening", "none") != "none":
             _soft_columns(P[i], d, name, r_bond_m[i], thickness_m, rap_pct)
         elems[i, 0:4] = law.elements(p, "n")
@@ -419,6 +431,26 @@ def build_table(d, used, dt, thickness_m, r_bond_m, time_scale=1.0, rap_pct=0.0)
         kdt[i] = (kn_el, ks_el)
     P[~np.isfinite(P)] = 1e300
     return P, elems, kdt, fac
+
+
+def n_states(P):
+    """The most internal states any class row of the table carries (at least 1: a frictional contact keeps
+    its reference overlap in state 0)."""
+    return max(1, int(P[:, C_ROW_N].max()), int(P[:, C_ROW_S].max()))
+
+
+def energy_forms(d, used, thickness_m, rap_pct=0.0):
+    """Per class and direction the law's stored-energy form Q (stored = ½ xᵀQx, x = (F, u₀, …, u₃); zero
+    beyond the law's states): float64 [n_classes, 2, 1 + NSTATE_MAX, 1 + NSTATE_MAX]. Springs only, so it
+    holds for every time step and time scale."""
+    m = 1 + contacts.NSTATE_MAX
+    Q = np.zeros((len(CLASSES), 2, m, m))
+    for name in used:
+        law, p = _law_params(d, name, thickness_m, rap_pct)
+        for k, direction in enumerate("ns"):
+            q = law.energy_form(p, direction)
+            Q[CLASS_ID[name], k, :q.shape[0], :q.shape[1]] = q
+    return Q
 
 
 def _soft_columns(row, d, name, r_bond, thickness_m, rap_pct):

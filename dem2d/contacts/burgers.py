@@ -1,26 +1,34 @@
 """``burgers``: Maxwell spring Km and dashpot Cm in series with a Kelvin element (Kk ∥ Ck), in normal and
 shear direction (inside mortar).
 
-Integrated as the Itasca PFC Burgers contact model does: central differences of the Kelvin equation
-F = Kk u_k + Ck du_k/dt and of the Maxwell dashpot du_c/dt = F/Cm (see ``burgers_coefficients``).
-Reference: Itasca PFC 9 documentation, "Burger's Model" contact model
-(docs.itascacg.com/itasca900/common/contactmodel/burger/doc/manual/cmburger.html), force update and the
-stress-relaxation verification example. Closed forms (Findley et al. 1976, Creep and relaxation of
-nonlinear viscoelastic materials):
-
-* creep under constant force:  J(t) = 1/Km + t/Cm + (1/Kk)(1 - exp(-t Kk/Ck))
-* relaxation after a unit displacement step: f + a1 f' + a2 f'' = b1 u' + b2 u'' with
-  a1 = Ck/Kk + Cm (1/Kk + 1/Km), a2 = Ck Cm/(Kk Km), b1 = Cm, b2 = Ck Cm/Kk, so
-  F(t) = A1 e^(z1 t) + A2 e^(z2 t), z the roots of a2 z² + a1 z + 1 = 0, A_i = (b2 z_i + b1)/(a2 (z_i − z_j));
-* complex compliance:  J*(ω) = 1/Km + 1/(iωCm) + 1/(Kk + iωCk),  E* = 1/J*, phase = arg E*.
+Integrated as the Itasca PFC Burgers contact model does (central differences of the Kelvin equation
+F = Kk u_k + Ck du_k/dt and of the Maxwell dashpot du_c/dt = F/Cm): the one-state row
+:func:`rheology.discrete.burgers_row`. Reference: Itasca PFC 9 documentation, "Burger's Model" contact
+model (docs.itascacg.com/itasca900/common/contactmodel/burger/doc/manual/cmburger.html), force update and
+the stress-relaxation verification example. Closed forms (Findley et al. 1976): creep
+J(t) = 1/Km + t/Cm + (1/Kk)(1 − exp(−t Kk/Ck)) (:func:`rheology.discrete.burgers_creep`), complex
+stiffness 1/(1/Km + 1/(iωCm) + 1/(Kk + iωCk)) (:func:`rheology.discrete.burgers_complex_stiffness`),
+relaxation after a unit displacement step (:func:`rheology.models.burgers.burgers_relaxation`).
 """
-import numpy as np
+from rheology import discrete
+from rheology.models.burgers import burgers_relaxation
 
 NAME = "burgers"
 PARAMS = ("Kmn", "Cmn", "Kkn", "Ckn", "Kms", "Cms", "Kks", "Cks")
 UNITS = {"Kmn": "N/m", "Cmn": "N s/m", "Kkn": "N/m", "Ckn": "N s/m",
          "Kms": "N/m", "Cms": "N s/m", "Kks": "N/m", "Cks": "N s/m"}
+STIFFNESS = ("Kmn", "Kkn", "Kms", "Kks")
 VISCOUS = ("Cmn", "Ckn", "Cms", "Cks")
+
+creep_compliance = discrete.burgers_creep
+complex_modulus = discrete.burgers_complex_stiffness
+#: force after a unit displacement step (PFC's stress-relaxation example), N/m
+relaxation_modulus = burgers_relaxation
+
+
+def closed_form_args(p, direction="n"):
+    """The arguments of this module's closed forms for one direction."""
+    return elements(p, direction)
 
 
 def check(p, where):
@@ -35,32 +43,14 @@ def elements(p, direction="n"):
 
 
 def coefficients(p, dt):
-    from . import burgers_coefficients
-
-    n = burgers_coefficients(*elements(p, "n"), dt)
-    s = burgers_coefficients(*elements(p, "s"), dt)
+    n = discrete.burgers_row(*elements(p, "n"), dt)
+    s = discrete.burgers_row(*elements(p, "s"), dt)
     return n, s, (p["Kmn"], p["Kms"])
 
 
-def creep_compliance(t, Km, Cm, Kk, Ck):
-    t = np.asarray(t, float)
-    return 1.0 / Km + t / Cm + (1.0 / Kk) * (1.0 - np.exp(-t * Kk / Ck))
+def energy_form(p, direction="n"):
+    """F²/(2Km) + ½ Kk uk² (the Maxwell dashpot stores nothing)."""
+    from . import diagonal_form
 
-
-def complex_modulus(omega, Km, Cm, Kk, Ck):
-    w = np.asarray(omega, float)
-    J = 1.0 / Km + 1.0 / (1j * w * Cm) + 1.0 / (Kk + 1j * w * Ck)
-    return 1.0 / J
-
-
-def relaxation_modulus(t, Km, Cm, Kk, Ck):
-    """Force after a unit displacement step (PFC's stress-relaxation example), N/m."""
-    t = np.asarray(t, float)
-    a1 = Ck / Kk + Cm * (1.0 / Kk + 1.0 / Km)
-    a2 = Ck * Cm / (Kk * Km)
-    b1, b2 = Cm, Ck * Cm / Kk
-    disc = np.sqrt(a1 * a1 - 4.0 * a2)
-    z1, z2 = (-a1 + disc) / (2 * a2), (-a1 - disc) / (2 * a2)
-    A1 = (b2 * z1 + b1) / (a2 * (z1 - z2))
-    A2 = (b2 * z2 + b1) / (a2 * (z2 - z1))
-    return A1 * np.exp(z1 * t) + A2 * np.exp(z2 * t)
+    Km, _, Kk, _ = elements(p, direction)
+    return diagonal_form(1.0 / Km, (Kk,))

@@ -1,29 +1,45 @@
-"""Contact laws against their closed forms: creep J(t) and the phase lag under sinusoidal displacement."""
+"""Contact laws against their closed forms: creep J(t) and the phase lag under sinusoidal displacement,
+through the kernel (two disks) for every one-, two- and N-state law, and at the level of the row for every
+registered law."""
+import types
+
 import numpy as np
 import pytest
 
 from dem2d import contacts
-from dem2d.contacts import burgers, spring_burgers
+from dem2d.contacts import burgers
+from rheology import discrete
 
 from dem2d_testutil import BURGERS, SPRING_BURGERS, two_disk
 
+#: generalized Kelvin with two Kelvin elements (retardation times 0.1 s and 2 ms normal, 75 ms and 2 ms shear)
+GK2 = dict(law="gk:2", Kmn=1e6, Cmn=2e5, Kkn=[5e5, 2e6], Ckn=[5e4, 4e3], Kms=8e5, Cms=1.5e5, Kks=[4e5, 1.5e6],
+           Cks=[3e4, 3e3])
+#: Burgers with an elastic spring in parallel (two states)
+NETWORK = dict(BURGERS, law="burgers+network", Ken=2e5, Kes=1.5e5)
+THROUGH_KERNEL = [BURGERS, SPRING_BURGERS, GK2, NETWORK]
+IDS = [p["law"] for p in THROUGH_KERNEL]
 
-def _closed(law, p, d="n"):
-    els = (p[f"Km{d}"], p[f"Cm{d}"], p[f"Kk{d}"], p[f"Ck{d}"])
-    if law == "burgers":
-        return (lambda t: burgers.creep_compliance(t, *els)), (lambda w: burgers.complex_modulus(w, *els))
-    K = p["K" + d]
-    return (lambda t: spring_burgers.creep_compliance(t, K, *els)), (lambda w: spring_burgers.complex_modulus(w, K, *els))
+
+def _closed(lawp, d="n"):
+    law = contacts.get(lawp["law"])
+    args = law.closed_form_args(lawp, d)
+    return (lambda t: law.creep_compliance(t, *args)), (lambda w: law.complex_modulus(w, *args))
 
 
-@pytest.mark.parametrize("lawp", [BURGERS, SPRING_BURGERS], ids=["burgers", "spring+burgers"])
+def _tau(lawp, d):
+    """The (first) Kelvin element's retardation time of direction d."""
+    return np.atleast_1d(lawp[f"Ck{d}"])[0] / np.atleast_1d(lawp[f"Kk{d}"])[0]
+
+
+@pytest.mark.parametrize("lawp", THROUGH_KERNEL, ids=IDS)
 def test_two_disk_creep_follows_closed_form(lawp):
     """Constant force on a two-disk contact: displacement / force = J(t) within 1 % after the inertial start."""
     s = two_disk(lawp, damping=0.7)
     s.fix([0])
     F0 = 10.0
     s.fext[1, 0] = -F0  # push disk 1 onto the fixed disk 0
-    J, _ = _closed(lawp["law"], lawp)
+    J, _ = _closed(lawp)
     ts, us = [], []
     for _ in range(300):
         s.step(100)
@@ -38,14 +54,14 @@ def test_two_disk_creep_follows_closed_form(lawp):
     assert J(ts[-1]) / J(ts[m][0]) > 2
 
 
-@pytest.mark.parametrize("lawp", [BURGERS, SPRING_BURGERS], ids=["burgers", "spring+burgers"])
+@pytest.mark.parametrize("lawp", THROUGH_KERNEL, ids=IDS)
 @pytest.mark.parametrize("direction", ["n", "s"])
 def test_sinusoidal_phase_lag(lawp, direction):
     """Prescribed u = u0 sin(ωt): the force lags by arg E*(ω) within 0.5°, |E*| within 1 %."""
     s = two_disk(lawp)
     s.fix([0, 1])
-    _, Estar = _closed(lawp["law"], lawp, direction)
-    tau = lawp[f"Ck{direction}"] / lawp[f"Kk{direction}"]
+    _, Estar = _closed(lawp, direction)
+    tau = _tau(lawp, direction)
     w = 1.0 / tau
     nper = 2000
     s.dt = 2 * np.pi / w / nper
@@ -73,33 +89,55 @@ def test_sinusoidal_phase_lag(lawp, direction):
     assert abs(np.hypot(a, b) / u0 / abs(E) - 1) < 1e-3
 
 
+ROW_CASES = {"linear": dict(law="linear", kn=2e6, ks=1e6), "burgers": BURGERS, "spring+burgers": SPRING_BURGERS,
+             "gk": GK2, "burgers+network": NETWORK}
+
+
 @pytest.mark.parametrize("name", sorted(contacts.LAWS))
-def test_every_law_incremental_creep(name):
-    """Every registered law, driven at the level of its scalar update with the force held constant, follows
-    its own closed-form creep within 0.1 % (central difference, 1000 steps per retardation time)."""
-    law = contacts.LAWS[name]
-    p = {"kn": 2e6, "ks": 1e6, **{k: v for k, v in SPRING_BURGERS.items() if k != "law"}}
-    dt = 1e-4 * p["Ckn"] / p["Kkn"] * 10
-    (c_du, c_uk, c_f, k_b, k_g), _, _ = law.coefficients(p, dt)
-    F0 = 5.0
-    # displacement increment that keeps F = F0: du = (F0 - c_uk uk - c_f F0) / c_du
-    f, uk, u = 0.0, 0.0, 0.0
-    us = []
-    for k in range(20000):
-        du = (F0 - c_uk * uk - c_f * f) / c_du
-        f_new, uk = contacts.law_step(f, uk, du, c_du, c_uk, c_f, k_b, k_g)
-        f = f_new
-        u += du
-        us.append(u)
-    t = dt * np.arange(1, 20001)
-    if name == "linear":
-        J = law.creep_compliance(t, p["kn"])
-    elif name == "burgers":
-        J = law.creep_compliance(t, p["Kmn"], p["Cmn"], p["Kkn"], p["Ckn"])
-    else:
-        J = law.creep_compliance(t, p["Kn"], p["Kmn"], p["Cmn"], p["Kkn"], p["Ckn"])
-    # the central difference starts the dashpots at half a step: compare from step 10 on
-    assert np.allclose(np.array(us)[10:], F0 * J[10:], rtol=1e-3)
+@pytest.mark.parametrize("direction", ["n", "s"])
+def test_every_law_row_creep(name, direction):
+    """Every registered law, its row driven with the force held constant, follows its own closed-form creep
+    (1000 steps per retardation time: the time-centred rule is within 1e-5 of J((k + ½)Δt) after k + 1
+    steps); a law missing here fails (add it to ROW_CASES)."""
+    lawp = ROW_CASES[name]
+    law = contacts.get(lawp["law"])
+    law.check(lawp, "test")
+    tau = _tau(lawp, direction) if name != "linear" else 1.0
+    dt = 1e-3 * tau
+    row = law.coefficients(lawp, dt)[0 if direction == "n" else 1]
+    n = 5000
+    u = discrete.creep_by_recurrence(row, 5.0, n)
+    J, _ = _closed(lawp, direction)
+    assert np.allclose(u, 5.0 * J((np.arange(n) + 0.5) * dt), rtol=1e-5)
+
+
+def test_a_new_law_is_a_module_and_a_registry_entry(monkeypatch):
+    """A Maxwell law (no internal state) defined here, registered by one entry, runs through the unchanged
+    kernel: two-disk creep under a constant force follows J(t) = 1/Km + t/Cm."""
+    mx = types.SimpleNamespace(
+        NAME="maxwell", PARAMS=("Kmn", "Cmn", "Kms", "Cms"), STIFFNESS=("Kmn", "Kms"), VISCOUS=("Cmn", "Cms"),
+        check=lambda p, where: contacts.check_positive("maxwell", p, ("Kmn", "Cmn", "Kms", "Cms"), where),
+        coefficients=lambda p, dt: (discrete.gk_row(p["Kmn"], p["Cmn"], [], [], dt),
+                                    discrete.gk_row(p["Kms"], p["Cms"], [], [], dt), (p["Kmn"], p["Kms"])),
+        elements=lambda p, d: (p["Km" + d], p["Cm" + d], np.inf, np.inf),
+        energy_form=lambda p, d: contacts.diagonal_form(1.0 / p["Km" + d]))
+    monkeypatch.setitem(contacts.LAWS, "maxwell", mx)
+    lawp = dict(law="maxwell", Kmn=1e6, Cmn=2e4, Kms=8e5, Cms=1.5e4)
+    s = two_disk(lawp, damping=0.7)
+    s.fix([0])
+    F0 = 10.0
+    s.fext[1, 0] = -F0
+    ts, us = [], []
+    for _ in range(100):
+        s.step(100)
+        ts.append(s.time)
+        us.append(s.pos0[1, 0] - s.pos[1, 0])
+    ts, us = np.array(ts), np.array(us)
+    period = 2 * np.pi * np.sqrt(s.mass[1] / lawp["Kmn"])
+    m = ts > 20 * period
+    J = 1.0 / lawp["Kmn"] + ts[m] / lawp["Cmn"]
+    assert np.abs(us[m] / (F0 * J) - 1).max() < 0.01
+    assert J[-1] / J[0] > 2  # it flowed
 
 
 def test_two_disk_stress_relaxation_follows_pfc_closed_form():

@@ -55,12 +55,17 @@ def test_gk1_spring_and_series_rows():
     assert np.allclose(sb, discrete.burgers_row(5e4 * B["Km"] / (5e4 + B["Km"]), B["Cm"], B["Kk"], B["Ck"], DT))
 
 
-def test_five_numbers_are_the_2d_kernels_coefficients():
-    from dem2d.contacts import burgers_coefficients, linear_coefficients
-
+def test_five_numbers_are_pfcs_burgers_update():
+    """The one-state five numbers (c_du, c_uk, c_f, k_b, k_g) of a Burgers row are PFC's A, B, C, D update
+    written out (the 2D kernel read these before it read rows)."""
+    Km, Cm, Kk, Ck = B["Km"], B["Cm"], B["Kk"], B["Ck"]
+    A = 1.0 + Kk * DT / (2.0 * Ck)
+    Bb = 1.0 - Kk * DT / (2.0 * Ck)
+    C = 1.0 / Km + DT / (2.0 * Cm) + DT / (2.0 * Ck * A)
+    D = DT / (2.0 * Ck * A) + DT / (2.0 * Cm) - 1.0 / Km
     assert np.allclose(discrete.five_numbers(discrete.burgers_row(**B, dt=DT)),
-                       burgers_coefficients(B["Km"], B["Cm"], B["Kk"], B["Ck"], DT), rtol=1e-12)
-    assert discrete.five_numbers(discrete.spring_row(7.0)) == linear_coefficients(7.0)
+                       (1.0 / C, (1.0 - Bb / A) / C, -D / C, Bb / A, DT / (2.0 * Ck * A)), rtol=1e-12)
+    assert discrete.five_numbers(discrete.spring_row(7.0)) == (7.0, 0.0, 1.0, 0.0, 0.0)
     with pytest.raises(ValueError):
         discrete.five_numbers(discrete.burgers_network_row(**B, Ke=1.0, dt=DT))
 
