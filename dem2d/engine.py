@@ -180,7 +180,7 @@ class System:
         self.P, self.elems, self.kdt, _ = self._table(self.dt)
 
     def _chunks(self):
-        nch = max(1, numba.get_num_threads())
+        nch = max(1, self.threads)
         M = len(self.ci)
         self.chunk = np.linspace(0, M, nch + 1).round().astype(np.int64)
         # the range of disks each chunk touches (contacts sorted by i: the ranges overlap only at the seams)
@@ -192,6 +192,15 @@ class System:
                 self.plo[k] = min(int(self.ci[a:b].min()), int(self.cj[a:b].min()))
                 self.phi[k] = max(int(self.ci[a:b].max()), int(self.cj[a:b].max()))
         self.fbuf = np.zeros((nch, self.N, 3))
+        # the disks each thread integrates: from the first disk i of its contact chunk (contacts are sorted
+        # by i), so a thread mostly integrates the disks whose forces it summed
+        self.pch = np.zeros(nch + 1, np.int64)
+        self.pch[nch] = self.N
+        for k in range(1, nch):
+            a = self.chunk[k]
+            self.pch[k] = int(self.ci[a]) if a < M else self.N
+        self.pch = np.maximum.accumulate(self.pch)
+        self.acc = np.zeros((nch, K.NACC))
 
     # ---- stepping
     def fix(self, idx):
@@ -205,10 +214,12 @@ class System:
 
     def step(self, n):
         self.W[K.W_HASEXT] = 1.0 if self.fext.any() else 0.0
+        if numba.get_num_threads() != self.threads:  # numba's count is global: another System may have set it
+            numba.set_num_threads(self.threads)
         K.run_steps(int(n), self.dt, self.pos, self.vel, self.angv, self.rad, self.minv, self.iinv, self.ci,
                     self.cj, self.ccls, self.cflag, self.fn, self.fs, self.ukn, self.uks, self.P, self.chunk,
-                    self.plo, self.phi, self.fbuf, self.W, self.fsw, self.brk_t, self.brk_x, self.brk_y, self.brk_mode, self.A, self.fext,
-                    self.dn, self.ds, self.kap)
+                    self.plo, self.phi, self.pch, self.fbuf, self.acc, self.W, self.fsw, self.brk_t, self.brk_x,
+                    self.brk_y, self.brk_mode, self.A, self.fext, self.dn, self.ds, self.kap)
         self.steps += int(n)
         self.check_blowup()
         self.maybe_rebuild()

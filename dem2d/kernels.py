@@ -13,38 +13,19 @@ Race freedom: contacts are split into contiguous chunks (one per thread, ``chunk
 forces to its own buffer ``fbuf[k]``; the integration pass sums the buffers per particle. Chunk k touches
 only the disks ``plo[k] .. phi[k]`` (contacts are sorted by i: the ranges overlap only at the seams), so the integration reads and
 clears only those entries of its buffer (the others stay zero; skipping them changes no sum). Serial and
-parallel runs differ only in the order of these sums (round-off).
+parallel runs differ only in the order of these sums (round-off). Each step is two parallel regions (the
+contact chunks, then the disk ranges ``pch``), one iteration per thread, with no parfor reduction (per-chunk
+sums in ``acc``); how idle threads wait between them is set once for the package in asphalt_dem/jit.py.
 """
 import math
-import os
 
-# How an idle OpenMP thread waits for the next parallel region (each step has two). libgomp's default
-# spins ~300,000 times (milliseconds): on an oversubscribed machine a spinning thread whose partner was
-# descheduled made a 2-thread step 5-10x slower than one thread. Purely passive waiting (futex sleep)
-# costs a wake-up of tens of microseconds per region: on a quiet machine it held 10,000 disks at 1.3x on
-# two threads. A short spin (GOMP_SPINCOUNT=10000, ~0.1-0.2 ms here) bridges the gap between the two
-# regions of a step and the threads' load imbalance, then sleeps (docs/dem2d.md, "Performance"; 3000 spins
-# were too short to ride out the host's hiccups, 10k disks then ran at 60 instead of 95 M updates/s).
-# Only a default: OMP_WAIT_POLICY or GOMP_SPINCOUNT in the environment win (OMP_WAIT_POLICY=PASSIVE on a
-# machine whose cores are busy with other jobs); no effect once OpenMP has started in the process.
-if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
-    os.environ["GOMP_SPINCOUNT"] = "10000"
-# Threads bound to cores (libgomp: thread k on CPU k of the process's mask, the Python thread on the
-# first). Unbound, the guest scheduler now and then put both threads on one vCPU, where a spinning thread
-# waits for the one it shares the core with: 10k disks on 2 threads swung between 50 and 100 M updates/s
-# from call to call; bound, 95-105. With one core busy with another job, bound spinning threads still ran
-# at the passive rate (40 vs 25 unbound). Only a default (OMP_PROC_BIND, OMP_PLACES or GOMP_CPU_AFFINITY
-# in the environment win); it pins every OpenMP team of this process, the calling thread included.
-if not any(k in os.environ for k in ("OMP_PROC_BIND", "OMP_PLACES", "GOMP_CPU_AFFINITY")):
-    os.environ["OMP_PROC_BIND"] = "true"
+import numpy as np
+from numba import prange
 
-import numpy as np  # noqa: E402
-from numba import prange  # noqa: E402
+from asphalt_dem.jit import njit, pnjit
 
-from asphalt_dem.jit import njit, pnjit  # noqa: E402
-
-from .contacts.softening import C_DCN, C_DCS, C_P, C_SHAPE, C_XEND, soft_step  # noqa: E402
-from .params import C_KN, C_KS, C_MU, C_ROW_N as RN, C_ROW_S as RS, C_TN, C_TS  # noqa: E402
+from .contacts.softening import C_DCN, C_DCS, C_P, C_SHAPE, C_XEND, soft_step
+from .params import C_KN, C_KS, C_MU, C_ROW_N as RN, C_ROW_S as RS, C_TN, C_TS
 
 # wall/scalar state vector ``W`` (float64):
 W_YTOP, W_YBOT, W_VTOP, W_VBOT, W_KW, W_KSW, W_MUW, W_DAMP, W_TIME, W_FTOP, W_FBOT, W_HASEXT = range(12)
@@ -54,6 +35,9 @@ NW = 12
 # A_FRACT: work done on the cohesive elements of softening bonds (contacts/softening.py)
 A_PLATE, A_DAMP, A_CONTACT, A_WALLFRIC, A_MAXV2, A_EXT, A_FSUM, A_NSUM, A_FRACT = range(9)
 NA = 9
+# per-chunk partial sums of one step ``acc[chunk, NACC]`` (scratch, written by each region's own thread)
+ACC_CONTACT, ACC_FRACT, ACC_FTOP, ACC_FBOT, ACC_DAMP, ACC_PLATE, ACC_WALLFRIC, ACC_MAXV2, ACC_EXT = range(9)
+NACC = 9
 
 
 @njit(inline="always")
@@ -70,16 +54,17 @@ def _plate_shear(s0, dus, ksw, cap):
 
 @pnjit()
 def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, fn, fs, ukn, uks, P,
-              chunk, plo, phi, fbuf, W, fsw, brk_t, brk_x, brk_y, brk_mode, A, fext, dn, ds, kap):
+              chunk, plo, phi, pch, fbuf, acc, W, fsw, brk_t, brk_x, brk_y, brk_mode, A, fext, dn, ds, kap):
     """Advance ``nsteps`` explicit steps. Forces at x^n from v^(n-1/2); then v^(n+1/2), x^(n+1).
 
-    ``dn, ds, kap``: per-contact state of softening bonds (cohesive opening, slip, damage κ; zero otherwise)."""
+    ``dn, ds, kap``: per-contact state of softening bonds (cohesive opening, slip, damage κ; zero otherwise).
+    Two parallel regions per step, one iteration per thread each: contact chunk k, then the disks
+    ``pch[k] .. pch[k+1] - 1``; each writes its sums (works, plate forces, largest speed) into its own row
+    of ``acc`` [chunks, NACC] (no parfor reductions, nothing allocated per step), added up serially after
+    the regions in chunk order."""
     nch = chunk.size - 1
-    N = pos.shape[0]
-    wfk = np.zeros(nch)  # cohesive work per chunk (a second scalar reduction broke numba's parfor analysis)
     for _ in range(nsteps):
         t = W[W_TIME]
-        wsum = 0.0
         for k in prange(nch):
             wc = 0.0
             wf = 0.0
@@ -217,8 +202,8 @@ def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, 
                 fbuf[k, j, 0] -= fx
                 fbuf[k, j, 1] -= fy
                 fbuf[k, j, 2] += rad[j] * fs1
-            wsum += wc
-            wfk[k] = wf
+            acc[k, ACC_CONTACT] = wc
+            acc[k, ACC_FRACT] = wf
         ytop = W[W_YTOP]
         ybot = W[W_YBOT]
         vtop = W[W_VTOP]
@@ -228,100 +213,114 @@ def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, 
         muw = W[W_MUW]
         alpha = W[W_DAMP]
         hasext = W[W_HASEXT] != 0.0
+        for k in prange(nch):
+            ftop_k = 0.0
+            fbot_k = 0.0
+            wdamp_k = 0.0
+            wplate_k = 0.0
+            wfric_k = 0.0
+            vmax2_k = 0.0
+            wext_k = 0.0
+            for i in range(pch[k], pch[k + 1]):
+                fx = 0.0
+                fy = 0.0
+                tq = 0.0
+                for kk in range(nch):
+                    if i >= plo[kk] and i <= phi[kk]:
+                        fx += fbuf[kk, i, 0]
+                        fy += fbuf[kk, i, 1]
+                        tq += fbuf[kk, i, 2]
+                        fbuf[kk, i, 0] = 0.0
+                        fbuf[kk, i, 1] = 0.0
+                        fbuf[kk, i, 2] = 0.0
+                ex = 0.0
+                ey = 0.0
+                if hasext:  # (most runs have none: skip the reads)
+                    ex = fext[i, 0]
+                    ey = fext[i, 1]
+                fx += ex
+                fy += ey
+                r = rad[i]
+                # top plate (surface at ytop, pushes down), bottom plate (at ybot, pushes up)
+                ov = pos[i, 1] + r - ytop
+                if ov > 0.0:
+                    f = kw * ov
+                    fy -= f
+                    ftop_k += f
+                    wplate_k += -f * vtop * dt
+                    s1, dw = _plate_shear(fsw[i, 0], (vel[i, 0] - angv[i] * r) * dt, ksw, muw * f)
+                    wfric_k += dw
+                    fsw[i, 0] = s1
+                    fx += s1
+                    tq -= r * s1
+                elif fsw[i, 0] != 0.0:  # (no store where it is zero already: saves bandwidth)
+                    fsw[i, 0] = 0.0
+                ov = ybot - (pos[i, 1] - r)
+                if ov > 0.0:
+                    f = kw * ov
+                    fy += f
+                    fbot_k += f
+                    wplate_k += f * vbot * dt
+                    s1, dw = _plate_shear(fsw[i, 1], (vel[i, 0] + angv[i] * r) * dt, ksw, muw * f)
+                    wfric_k += dw
+                    fsw[i, 1] = s1
+                    fx += s1
+                    tq += r * s1
+                elif fsw[i, 1] != 0.0:  # (no store where it is zero already: saves bandwidth)
+                    fsw[i, 1] = 0.0
+                # local (non-viscous) damping: F - alpha |F| sign(v)
+                vx = vel[i, 0]
+                vy = vel[i, 1]
+                om = angv[i]
+                if alpha > 0.0:
+                    # sign(v) without branches: the signs of neighbouring disks' velocities (spin above all)
+                    # are unpredictable, and mispredicted branches tripled the cost of this pass (measured)
+                    dfx = -alpha * abs(fx) * ((vx > 0.0) * 1.0 - (vx < 0.0) * 1.0)
+                    dfy = -alpha * abs(fy) * ((vy > 0.0) * 1.0 - (vy < 0.0) * 1.0)
+                    dtq = -alpha * abs(tq) * ((om > 0.0) * 1.0 - (om < 0.0) * 1.0)
+                    fx += dfx
+                    fy += dfy
+                    tq += dtq
+                else:
+                    dfx = 0.0
+                    dfy = 0.0
+                    dtq = 0.0
+                vx1 = vx + fx * minv[i] * dt
+                vy1 = vy + fy * minv[i] * dt
+                om1 = om + tq * iinv[i] * dt
+                wdamp_k += -(dfx * 0.5 * (vx + vx1) + dfy * 0.5 * (vy + vy1) + dtq * 0.5 * (om + om1)) * dt
+                wext_k += (ex * vx1 + ey * vy1) * dt
+                vel[i, 0] = vx1
+                vel[i, 1] = vy1
+                angv[i] = om1
+                pos[i, 0] += vx1 * dt
+                pos[i, 1] += vy1 * dt
+                vmax2_k = max(vmax2_k, vx1 * vx1 + vy1 * vy1)
+            acc[k, ACC_FTOP] = ftop_k
+            acc[k, ACC_FBOT] = fbot_k
+            acc[k, ACC_DAMP] = wdamp_k
+            acc[k, ACC_PLATE] = wplate_k
+            acc[k, ACC_WALLFRIC] = wfric_k
+            acc[k, ACC_MAXV2] = vmax2_k
+            acc[k, ACC_EXT] = wext_k
         ftop = 0.0
         fbot = 0.0
-        wdamp = 0.0
-        wplate = 0.0
-        wfric = 0.0
         vmax2 = 0.0
-        wext = 0.0
-        for i in prange(N):
-            fx = 0.0
-            fy = 0.0
-            tq = 0.0
-            for k in range(nch):
-                if i >= plo[k] and i <= phi[k]:
-                    fx += fbuf[k, i, 0]
-                    fy += fbuf[k, i, 1]
-                    tq += fbuf[k, i, 2]
-                    fbuf[k, i, 0] = 0.0
-                    fbuf[k, i, 1] = 0.0
-                    fbuf[k, i, 2] = 0.0
-            ex = 0.0
-            ey = 0.0
-            if hasext:  # (most runs have none: skip the reads)
-                ex = fext[i, 0]
-                ey = fext[i, 1]
-            fx += ex
-            fy += ey
-            r = rad[i]
-            # top plate (surface at ytop, pushes down), bottom plate (at ybot, pushes up)
-            ov = pos[i, 1] + r - ytop
-            if ov > 0.0:
-                f = kw * ov
-                fy -= f
-                ftop += f
-                wplate += -f * vtop * dt
-                s1, dw = _plate_shear(fsw[i, 0], (vel[i, 0] - angv[i] * r) * dt, ksw, muw * f)
-                wfric += dw
-                fsw[i, 0] = s1
-                fx += s1
-                tq -= r * s1
-            elif fsw[i, 0] != 0.0:  # (no store where it is zero already: saves bandwidth)
-                fsw[i, 0] = 0.0
-            ov = ybot - (pos[i, 1] - r)
-            if ov > 0.0:
-                f = kw * ov
-                fy += f
-                fbot += f
-                wplate += f * vbot * dt
-                s1, dw = _plate_shear(fsw[i, 1], (vel[i, 0] + angv[i] * r) * dt, ksw, muw * f)
-                wfric += dw
-                fsw[i, 1] = s1
-                fx += s1
-                tq += r * s1
-            elif fsw[i, 1] != 0.0:  # (no store where it is zero already: saves bandwidth)
-                fsw[i, 1] = 0.0
-            # local (non-viscous) damping: F - alpha |F| sign(v)
-            vx = vel[i, 0]
-            vy = vel[i, 1]
-            om = angv[i]
-            if alpha > 0.0:
-                # sign(v) without branches: the signs of neighbouring disks' velocities (spin above all)
-                # are unpredictable, and mispredicted branches tripled the cost of this pass (measured)
-                dfx = -alpha * abs(fx) * ((vx > 0.0) * 1.0 - (vx < 0.0) * 1.0)
-                dfy = -alpha * abs(fy) * ((vy > 0.0) * 1.0 - (vy < 0.0) * 1.0)
-                dtq = -alpha * abs(tq) * ((om > 0.0) * 1.0 - (om < 0.0) * 1.0)
-                fx += dfx
-                fy += dfy
-                tq += dtq
-            else:
-                dfx = 0.0
-                dfy = 0.0
-                dtq = 0.0
-            vx1 = vx + fx * minv[i] * dt
-            vy1 = vy + fy * minv[i] * dt
-            om1 = om + tq * iinv[i] * dt
-            wdamp += -(dfx * 0.5 * (vx + vx1) + dfy * 0.5 * (vy + vy1) + dtq * 0.5 * (om + om1)) * dt
-            wext += (ex * vx1 + ey * vy1) * dt
-            vel[i, 0] = vx1
-            vel[i, 1] = vy1
-            angv[i] = om1
-            pos[i, 0] += vx1 * dt
-            pos[i, 1] += vy1 * dt
-            vmax2 = max(vmax2, vx1 * vx1 + vy1 * vy1)
+        for k in range(nch):
+            ftop += acc[k, ACC_FTOP]
+            fbot += acc[k, ACC_FBOT]
+            vmax2 = max(vmax2, acc[k, ACC_MAXV2])
+            A[A_PLATE] += acc[k, ACC_PLATE]
+            A[A_DAMP] += acc[k, ACC_DAMP]
+            A[A_CONTACT] += acc[k, ACC_CONTACT]
+            A[A_FRACT] += acc[k, ACC_FRACT]
+            A[A_WALLFRIC] += acc[k, ACC_WALLFRIC]
+            A[A_EXT] += acc[k, ACC_EXT]
         W[W_YTOP] = ytop + vtop * dt
         W[W_YBOT] = ybot + vbot * dt
         W[W_TIME] = t + dt
         W[W_FTOP] = ftop
         W[W_FBOT] = fbot
-        A[A_PLATE] += wplate
-        A[A_DAMP] += wdamp
-        A[A_CONTACT] += wsum
-        for k in range(nch):
-            A[A_FRACT] += wfk[k]
-        A[A_WALLFRIC] += wfric
-        A[A_EXT] += wext
         A[A_FSUM] += 0.5 * (ftop + fbot)  # for the load averaged over a chunk of steps
         A[A_NSUM] += 1.0
         if vmax2 > A[A_MAXV2]:

@@ -35,13 +35,18 @@ def _tau(lawp, d):
 @pytest.mark.parametrize("lawp", THROUGH_KERNEL, ids=IDS)
 def test_two_disk_creep_follows_closed_form(lawp):
     """Constant force on a two-disk contact: displacement / force = J(t) within 1 % after the inertial start."""
+    J, _ = _closed(lawp)
+    _two_disk_creep(lawp, J, 300)
+
+
+def _two_disk_creep(lawp, J, calls, F0=10.0):
+    """Push disk 1 onto the fixed disk 0 with F0: displacement / F0 = J(t) within 1 % after 20 periods of the
+    contact's instantaneous vibration, and the compliance grows at least twofold over the window."""
     s = two_disk(lawp, damping=0.7)
     s.fix([0])
-    F0 = 10.0
-    s.fext[1, 0] = -F0  # push disk 1 onto the fixed disk 0
-    J, _ = _closed(lawp)
+    s.fext[1, 0] = -F0
     ts, us = [], []
-    for _ in range(300):
+    for _ in range(calls):
         s.step(100)
         ts.append(s.time)
         us.append(s.pos0[1, 0] - s.pos[1, 0])
@@ -50,7 +55,7 @@ def test_two_disk_creep_follows_closed_form(lawp):
     m = ts > 20 * period
     err = np.abs(us[m] / (F0 * J(ts[m])) - 1)
     assert err.max() < 0.01, err.max()
-    # creep is not trivial over the window: the compliance grows several-fold
+    # creep is not trivial over the window
     assert J(ts[-1]) / J(ts[m][0]) > 2
 
 
@@ -123,21 +128,7 @@ def test_a_new_law_is_a_module_and_a_registry_entry(monkeypatch):
         energy_form=lambda p, d: contacts.diagonal_form(1.0 / p["Km" + d]))
     monkeypatch.setitem(contacts.LAWS, "maxwell", mx)
     lawp = dict(law="maxwell", Kmn=1e6, Cmn=2e4, Kms=8e5, Cms=1.5e4)
-    s = two_disk(lawp, damping=0.7)
-    s.fix([0])
-    F0 = 10.0
-    s.fext[1, 0] = -F0
-    ts, us = [], []
-    for _ in range(100):
-        s.step(100)
-        ts.append(s.time)
-        us.append(s.pos0[1, 0] - s.pos[1, 0])
-    ts, us = np.array(ts), np.array(us)
-    period = 2 * np.pi * np.sqrt(s.mass[1] / lawp["Kmn"])
-    m = ts > 20 * period
-    J = 1.0 / lawp["Kmn"] + ts[m] / lawp["Cmn"]
-    assert np.abs(us[m] / (F0 * J) - 1).max() < 0.01
-    assert J[-1] / J[0] > 2  # it flowed
+    _two_disk_creep(lawp, lambda t: 1.0 / lawp["Kmn"] + t / lawp["Cmn"], 100)
 
 
 def test_two_disk_stress_relaxation_follows_pfc_closed_form():
