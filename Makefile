@@ -16,9 +16,9 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(PY) samples/demo.py --out out
 
-## test: the whole test suite (under 10 minutes on 2 cores)
+## test: the whole test suite, one worker per core (under 10 minutes on 2 cores)
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto --dist loadfile
 
 ## bench: speed tables (not part of test)
 bench: $(STAMP)
