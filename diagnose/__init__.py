@@ -7,14 +7,14 @@ Public functions (imported lazily, so ``import diagnose`` stays cheap):
 * :func:`write_report` (``diagnose.report``) — plots and verdict into a folder;
 * :func:`make_sweep` (``diagnose.synthetic``) — synthetic sweeps with planted effects;
 * :func:`noise_floor`, :func:`residual_table` (``diagnose.residuals``);
-* :func:`compare_mscr` (``diagnose.mscr``).
+* :func:`compare_mscr` (``diagnose.mscr_check``).
 """
 from __future__ import annotations
 
 import importlib
 
 _LAZY = {"diagnose": "core", "Diagnosis": "core", "write_report": "report", "make_sweep": "synthetic",
-         "noise_floor": "residuals", "residual_table": "residuals", "compare_mscr": "mscr"}
+         "noise_floor": "residuals", "residual_table": "residuals", "compare_mscr": "mscr_check"}
 __all__ = sorted(_LAZY)
 
 

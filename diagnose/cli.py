@@ -1,12 +1,10 @@
 """``asphalt-dem diagnose DATA.csv [DATA2.csv …] --model MODEL --json OUT.json [--report DIR]``, and the DEM's
 ``asphalt-dem diagnose CURVES.csv --dem itt --specimens DIR --params START.json --json OUT.json [--report DIR]``
-(dispatched to :mod:`diagnose.dem`)."""
+(dispatched to :mod:`diagnose.dem`). The command checks its options, calls :func:`diagnose.diagnose` and writes
+(:func:`diagnose.write_report`, the JSON); the work is in the library."""
 from __future__ import annotations
 
 import sys
-
-HELP = "find which physical effect a model is missing, add it, show the error fall"
-
 
 def add_arguments(p):
     p.add_argument("data", nargs="+", metavar="DATA.csv",
@@ -51,18 +49,8 @@ def run(args):
                          "for ITT curves against the DEM")
     from .core import diagnose
 
-    if args.refit_top < 1:
-        raise InputError("must be at least 1", field="--refit-top", fix="use --refit-top 3")
-    if args.max_steps < 0:
-        raise InputError("must be 0 or more", field="--max-steps", fix="use --max-steps 6")
     log = None if args.quiet else (lambda s: print(f"diagnose: {s}", file=sys.stderr))
     exclude = tuple(x.strip() for x in args.exclude.split(",") if x.strip())
-    from .library import effects
-
-    known = effects()
-    for x in exclude:
-        if x.split(":", 1)[0] not in known:
-            raise InputError(f"unknown effect '{x}'", field="--exclude", fix=f"known effects: {', '.join(sorted(known))}")
     d = diagnose(args.data, args.model, refit_top=args.refit_top, max_steps=args.max_steps, seed=args.seed,
                  tref_C=args.tref_c, exclude=exclude, log=log, check_kk=not args.no_kk)
     if args.report:
@@ -70,9 +58,5 @@ def run(args):
 
         d.files = write_report(d, args.report)
     write_json(args.json, d.to_json())
-    e = d.final_error
-    print(f"{d.start_model} -> {d.final_model}: missing {d.missing or 'nothing'}; "
-          f"|G*| error {d.steps[0].error['G_star_pct']:.2f} -> {e['G_star_pct']:.2f} %, "
-          f"phase {d.steps[0].error['phase_deg']:.2f} -> {e['phase_deg']:.2f}°"
-          + (f" (replicate scatter {d.noise.G_star_pct:.2f} %, {d.noise.phase_deg:.2f}°)" if d.noise.available else ""))
+    print(d.summary())
     return 0

@@ -118,6 +118,15 @@ class Diagnosis:
     def final_error(self):
         return self.steps[-1].error
 
+    def summary(self):
+        """One line: start → final model, what is missing, the error fall against the replicate scatter."""
+        e = self.final_error
+        return (f"{self.start_model} -> {self.final_model}: missing {self.missing or 'nothing'}; "
+                f"|G*| error {self.steps[0].error['G_star_pct']:.2f} -> {e['G_star_pct']:.2f} %, "
+                f"phase {self.steps[0].error['phase_deg']:.2f} -> {e['phase_deg']:.2f}°"
+                + (f" (replicate scatter {self.noise.G_star_pct:.2f} %, {self.noise.phase_deg:.2f}°)"
+                   if self.noise.available else ""))
+
     def to_json(self):
         """The contract's diagnose JSON (extended); non-finite numbers become null."""
         return _finite(self._json())
@@ -159,11 +168,20 @@ def _fit_raw(sweep, model_string, init, seed, tref_C, n_starts=None):
     rh = _rheology()
     m = rh.parse_model(model_string, sweep, tref_C=tref_C)
     if n_starts is not None:
-        try:
-            return rh.fit(sweep, m, tref_C=tref_C, seed=seed, init=init, n_starts=n_starts)
-        except TypeError:  # a fit without the n_starts option
-            pass
+        return rh.fit(sweep, m, tref_C=tref_C, seed=seed, init=init, n_starts=n_starts)
     return rh.fit(sweep, m, tref_C=tref_C, seed=seed, init=init)
+
+
+def check_options(refit_top, max_steps, exclude=()):
+    """InputError for a ladder option out of range or an excluded effect the library does not know."""
+    if refit_top < 1:
+        raise InputError("must be at least 1", field="--refit-top", fix="use --refit-top 3")
+    if max_steps < 0:
+        raise InputError("must be 0 or more", field="--max-steps", fix="use --max-steps 6")
+    known = library.effects()
+    for x in exclude:
+        if x.split(":", 1)[0] not in known:
+            raise InputError(f"unknown effect '{x}'", field="--exclude", fix=f"known effects: {', '.join(sorted(known))}")
 
 
 def diagnose(data, model, *, refit_top=3, max_steps=6, seed=0, tref_C=None, exclude=(), log=None,
@@ -172,10 +190,12 @@ def diagnose(data, model, *, refit_top=3, max_steps=6, seed=0, tref_C=None, excl
 
     ``data``: paths of measurement CSVs (several tests of one material: a sweep plus MSCR …), a
     :class:`asphalt_dem.measurements.Measurements`, or a single Sweep. Small dense algebra runs on one
-    BLAS thread meanwhile (:mod:`asphalt_dem.blas`).
+    BLAS thread meanwhile (:mod:`asphalt_dem.blas`). ``refit_top`` < 1, ``max_steps`` < 0 or an unknown
+    name in ``exclude``: :class:`InputError` naming the option.
     """
     from asphalt_dem.blas import single_thread
 
+    check_options(refit_top, max_steps, exclude)
     with single_thread():
         return _diagnose(data, model, refit_top=refit_top, max_steps=max_steps, seed=seed, tref_C=tref_C,
                          exclude=exclude, log=log, check_kk=check_kk)
@@ -216,7 +236,7 @@ def _diagnose(data, model, *, refit_top, max_steps, seed, tref_C, exclude, log, 
     patterns = {"start": significant_patterns(tables["start"]), "final": significant_patterns(tables["final"])}
     d = Diagnosis(model, floor, steps, final, fit0, sweep, band, log_fr, tables, patterns, kk=kk)
     if meas.mscr is not None:
-        from .mscr import compare_mscr
+        from .mscr_check import compare_mscr
 
         d.mscr = compare_mscr(meas.mscr, {"start": fit0, "final": final})
     from .verdict import verdict

@@ -1,9 +1,10 @@
 """The candidate effects diagnose can add: rheology's effect library, read through its metadata.
 
-The effects themselves (their closed forms, parameters with nulls, meaning, needs, signature) are
-rheology's modules in ``rheology/effects/``; this module only
+The effects themselves (their closed forms, parameters with nulls, meaning, needs, signature, verdict
+sentence, whether they may repeat, which tokens they duplicate) are rheology's modules in
+``rheology/effects/``; this module names none of them. It only
 
-* lists them (:func:`effects`), whatever the registry looks like,
+* lists them (:func:`effects`) and makes one from a token (:func:`instance`),
 * turns them into *candidates* for a given model and dataset (:func:`candidates`): a condition effect
   (``takes_column``) attaches to every numeric condition column that varies; an effect that does not
   apply (``applicable(sweep)`` gives a reason) is listed as skipped with that reason,
@@ -11,50 +12,16 @@ rheology's modules in ``rheology/effects/``; this module only
 """
 from __future__ import annotations
 
-import importlib
-import pkgutil
+import numpy as np
 
 from asphalt_dem.errors import InputError
 
-#: effects that may appear more than once in a model (each one more element)
-REPEATABLE = ("kelvin",)
-#: condition effects that duplicate a library effect exactly: ``stiffening:strain_pct`` is the same
-#: vertical factor exp(b·strain) as ``nonlinear`` (exp(−c·strain); a constant factor is absorbed by the
-#: base moduli), so only the named physical effect is offered
-DUPLICATES = {"stiffening:strain_pct": "nonlinear"}
-
-
-def _registry():
-    import rheology.effects as E
-
-    if callable(getattr(E, "known", None)) and callable(getattr(E, "get", None)):
-        return {n: E.get(n) for n in E.known()}
-    for attr in ("REGISTRY", "EFFECTS", "registry", "effects"):
-        reg = getattr(E, attr, None)
-        if isinstance(reg, dict) and reg:
-            return dict(reg)
-    for fn in ("registry", "all_effects", "available"):
-        f = getattr(E, fn, None)
-        if callable(f):
-            reg = f()
-            if isinstance(reg, dict):
-                return dict(reg)
-            return {getattr(e, "name", str(e)): e for e in reg}
-    # fall back: every module of the package that declares a name
-    out = {}
-    for info in pkgutil.iter_modules(E.__path__):
-        if info.name.startswith("_"):
-            continue
-        mod = importlib.import_module(f"rheology.effects.{info.name}")
-        name = getattr(mod, "name", getattr(mod, "NAME", None))
-        if name:
-            out[name] = mod
-    return out
-
 
 def effects():
-    """{name: effect module/object} of rheology's effect library."""
-    return _registry()
+    """{name: effect class} of rheology's effect library (its registry)."""
+    import rheology.effects as E
+
+    return {n: E.get(n) for n in E.known()}
 
 
 def _instance(effect, arg=None):
@@ -66,14 +33,30 @@ def _instance(effect, arg=None):
     return effect
 
 
+def instance(token):
+    """The effect object of a token (``kelvin``, ``stiffening:rap_pct``), or None for an unknown name."""
+    name, _, arg = token.partition(":")
+    cls = effects().get(name)
+    return None if cls is None else _instance(cls, arg or None)
+
+
 def meta(effect, key, default=None, arg=None):
     effect = _instance(effect, arg)
     v = getattr(effect, key, None)
     if isinstance(v, property):
         v = None
-    if v is None:
-        v = getattr(effect, key.upper(), default)
     return v if v is not None else default
+
+
+def duplicated():
+    """{token: effect name}: condition-effect tokens that are exactly a named library effect (each effect's
+    ``duplicates``), so only the named one is offered."""
+    return {tok: name for name, e in effects().items() for tok in getattr(e, "duplicates", ())}
+
+
+def specimen_effect():
+    """Name of the library's per-specimen factor (the rival of condition effects), or None."""
+    return next((n for n, e in sorted(effects().items()) if getattr(e, "per_specimen", False)), None)
 
 
 def describe():
@@ -109,11 +92,15 @@ def candidates(model_string, sweep, exclude=()):
     Returns ``(tokens, skipped)``: tokens such as ``network`` or ``shift:rap_pct``; skipped is a list
     of ``{"effect", "reason"}`` for effects that do not apply to these data.
     """
+    from rheology.effects import KIND_NOUN
+
     present = model_effects(model_string)
     have = set(present)
     varying = sweep.varying_conditions()
+    dup = duplicated()
+    lib = effects()
     toks, skipped = [], []
-    for name, e in sorted(effects().items()):
+    for name, e in sorted(lib.items()):
         if name in exclude:
             continue
         if meta(e, "takes_column", False):
@@ -123,8 +110,9 @@ def candidates(model_string, sweep, exclude=()):
                 tok = f"{name}:{col}"
                 if tok in have:
                     continue
-                if tok in DUPLICATES and DUPLICATES[tok] in effects():
-                    skipped.append({"effect": tok, "reason": f"the same vertical factor as '{DUPLICATES[tok]}', "
+                if tok in dup:
+                    noun = KIND_NOUN.get(meta(lib[dup[tok]], "kind", ""), "effect")
+                    skipped.append({"effect": tok, "reason": f"the same {noun} as '{dup[tok]}', "
                                                              "which is offered instead"})
                     continue
                 why = _applicable(e, sweep, col)
@@ -133,7 +121,7 @@ def candidates(model_string, sweep, exclude=()):
                 else:
                     toks.append(tok)
             continue
-        if name in have and name not in REPEATABLE:
+        if name in have and not meta(e, "repeatable", False):
             continue
         why = _applicable(e, sweep)
         if why:
@@ -145,11 +133,12 @@ def candidates(model_string, sweep, exclude=()):
 
 def check_effect_columns(model_string, sweep, path=None):
     """InputError if an effect of the model names a condition column missing from / constant in the data."""
+    lib = effects()
     for tok in model_effects(model_string):
         if ":" not in tok:
             continue
         name, col = tok.split(":", 1)
-        if name in ("kelvin", "maxwell"):
+        if not meta(lib.get(name), "takes_column", False):  # an option (tts:arrhenius), not a column
             continue
         if col not in sweep.conditions:
             have = ", ".join(sweep.conditions) or "none"
@@ -157,8 +146,6 @@ def check_effect_columns(model_string, sweep, path=None):
                              f"(condition columns: {have})", path=path, field="--model",
                              fix=f"add a numeric column {col} to the CSV, or drop '{tok}' from the model")
         v = sweep.conditions[col]
-        import numpy as np
-
         f = v[np.isfinite(v)]
         if f.size == 0 or np.ptp(f) == 0:
             raise InputError(f"effect '{tok}' needs column '{col}' to vary, but it is "

@@ -298,15 +298,12 @@ def rss_of(fit, sweep, w):
     return float(r @ r), c
 
 
-CONDITION_EFFECTS = ("stiffening", "shift")
-
-
 def _condition_column(token):
     """The condition column of a condition effect token (``stiffening:rap_pct`` → ``rap_pct``), else None."""
     if ":" not in token:
         return None
     name, col = token.split(":", 1)
-    if name in library.REPEATABLE or not bool(library.meta(library.effects().get(name), "takes_column", False)):
+    if not bool(library.meta(library.effects().get(name), "takes_column", False)):
         return None
     return col
 
@@ -454,25 +451,26 @@ def decide(refits, *, from_floor, score_order=()):
 def _contest(ch, ok, live, refused):
     """A condition effect against the per-specimen factor in one step: which was chosen and why (None when
     the step did not weigh the two against each other)."""
-    spec = next((r for r in live if r["effect"] == "specimen"), None)
+    per = library.specimen_effect()
+    spec = next((r for r in live if r["effect"] == per), None)
     conds = [r for r in live if _condition_column(r["effect"]) is not None]
     # a refused condition effect competed only if its refit would have earned its parameters point by point
     ref_c = [r for r in refused if _condition_column(r["effect"]) is not None and r["delta_bic"] < -BIC_MARGIN]
     if _condition_column(ch["effect"]) is not None and spec is not None:
-        return {"chosen": ch["effect"], "over": "specimen", "reason": (
+        return {"chosen": ch["effect"], "over": per, "reason": (
             f"{ch['effect']} explains the residual with a model of {ch['n_params']} parameters against "
             f"{spec['n_params']} with the per-specimen factor (BIC {ch['delta_bic']:+.1f} against "
             f"{spec['delta_bic']:+.1f}), and its "
             "condition groups differ more than replicate specimens do; the per-specimen factor only explains "
             "what varies among replicates of one condition")}
-    if ch["effect"] != "specimen":
+    if per is None or ch["effect"] != per:
         return None
     if ref_c:
         r = min(ref_c, key=lambda r: r["delta_bic"])
-        return {"chosen": "specimen", "over": r["effect"], "reason": f"{r['effect']} was refused: {r['reason']}"}
+        return {"chosen": per, "over": r["effect"], "reason": f"{r['effect']} was refused: {r['reason']}"}
     if conds:
         c = min(conds, key=lambda r: r["bic"])
-        return {"chosen": "specimen", "over": c["effect"], "reason": (
+        return {"chosen": per, "over": c["effect"], "reason": (
             f"the per-specimen factor (within condition groups) lowers BIC by {-ch['delta_bic']:.1f} against "
             f"{-c['delta_bic']:.1f} for {c['effect']}: the replicates of one condition differ more than the "
             "conditions do")}

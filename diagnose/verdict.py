@@ -44,30 +44,9 @@ def _where(patterns, k=3):
 
 
 def _effect_sentence(tok, d):
-    name = library.effect_name(tok)
-    eff = library.effects().get(name)
-    meaning = library.meta(eff, "meaning", "") if eff is not None else ""
-    sig = library.meta(eff, "signature", "") if eff is not None else ""
-    col = tok.split(":", 1)[1] if ":" in tok else None
-    special = {
-        "network": "the phase angle falls again at low reduced frequency where a fluid would approach 90°: an "
-                   "equilibrium modulus is missing — an aggregate skeleton or a polymer network",
-        "kelvin": "the residuals wave across the frequency decades: the retardation spectrum is wider than one "
-                  "Kelvin element can give — another delayed-elastic mechanism",
-        "springpot": "the master curve has long stretches of constant slope and nearly constant phase: a power-law "
-                     "(fractional) spectrum, typical of bitumen's broad relaxation",
-        "specimen": "the replicates of one condition agree in phase but not in modulus: a specimen-to-specimen "
-                    "factor (gap, trimming, geometry or genuine specimen variation)",
-        "nonlinear": "the modulus falls with strain amplitude at fixed frequency: the tests leave the linear range",
-        "stiffening": f"the modulus moves up or down with {col} with the phase unchanged: a frequency-independent "
-                      f"reinforcement growing with {col} (filler, inclusions, black-rock RAP)",
-        "shift": f"the curves at different {col} are shifted along the frequency axis, phase included: {col} changes "
-                 "the material's time scale (ageing, blending, rejuvenation)",
-        "tts": "curves at different temperatures are shifted copies of one master curve: time–temperature "
-               "superposition was missing",
-    }
-    text = special.get(name) or (sig and f"{sig}") or meaning
-    return text
+    """The effect's own verdict sentence (rheology/effects/: ``verdict``, else its signature or meaning)."""
+    eff = library.instance(tok)
+    return eff.verdict_text() if eff is not None else ""
 
 
 def confounded_with_temperature(sweep, col, threshold=0.8):
@@ -87,7 +66,8 @@ def confounded_with_temperature(sweep, col, threshold=0.8):
 
 
 def _confounding_note(tok, d):
-    col = "strain_pct" if library.effect_name(tok) == "nonlinear" else (tok.split(":", 1)[1] if ":" in tok else None)
+    eff = library.instance(tok)
+    col = eff.column if eff is not None else None
     if col is None:
         return ""
     eta2, conf = confounded_with_temperature(d.sweep, col)
@@ -190,7 +170,7 @@ def verdict(d):
             tie = d.steps[i].tie
             t = f" (tied with {', '.join(tie)}: they explain the data equally well; the simpler is taken)" if tie else ""
             where = None
-            if library.effect_name(tok) in ("network", "kelvin", "springpot", "tts"):
+            if library.meta(library.instance(tok), "acts_in_frequency", False):
                 try:
                     where = _where_it_acts(i, d)
                 except Exception:  # noqa: BLE001 - a phrase, never a failure
@@ -220,6 +200,3 @@ def verdict(d):
         parts.append(d.mscr["text"])
     return " ".join(parts)
 
-
-def _unused(x):
-    return np.asarray(x)

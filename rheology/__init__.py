@@ -12,7 +12,7 @@ from .fitting import OBJECTIVES, FitResult, error_measures, fit, replicate_scatt
 from .model import Model, parse_model  # noqa: F401
 
 
-_SUBMODULES = ("mscr", "timedomain", "kk", "tts", "synthetic", "plots", "models", "effects", "params")
+_SUBMODULES = ("mscr", "timedomain", "kk", "isotherms", "synthetic", "plots", "models", "effects", "params")
 
 
 def __getattr__(name):  # rheology.mscr.predict etc. without an explicit submodule import

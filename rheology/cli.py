@@ -3,7 +3,8 @@
 
 Writes the contract's fit JSON: {"model", "params" (units in the names), "error": {"G_star_pct",
 "phase_deg"}, "bic", "n_points"} plus "stderr", "aic", "tref_C", "shift_factors" (log10 a_T per
-temperature), "objective", "kk_check" and the fitting details.
+temperature), "objective", "kk_check" and the fitting details (:meth:`rheology.FitResult.document`).
+The command loads, calls :func:`rheology.fit` and writes; the work is in the library.
 """
 from __future__ import annotations
 
@@ -14,9 +15,6 @@ import numpy as np
 from asphalt_dem.errors import InputError
 from asphalt_dem.fileio import write_json
 from asphalt_dem.measurements import load
-
-HELP = "fit a linear-viscoelastic model to DSR / dynamic-modulus data"
-
 
 def add_arguments(p):
     from . import effects, models
@@ -39,7 +37,7 @@ def add_arguments(p):
 
 
 def run(args):
-    from . import fit, kk_check
+    from . import fit
 
     meas = load(args.data)
     sweep = meas.sweep
@@ -56,13 +54,7 @@ def run(args):
             raise InputError(f"'{item}' is not NAME=VALUE", field="--fix", fix="write e.g. --fix Gg_Pa=1e9")
     res = fit(sweep, args.model, objective=args.objective, tref_C=args.tref_C, seed=args.seed,
               n_starts=args.starts, fixed=fixed)
-    out = res.to_json()
-    out["shift_factors"] = {f"{T:g}": v for T, v in res.shift_factors(np.unique(sweep.temperature_C)).items()}
-    out["data"] = [str(p) for p in args.data]
-    out["test"] = sweep.test
-    out["kk_check"] = kk_check(sweep).to_json()
-    if sweep.test == "dynmod":
-        out["error"]["E_star_pct"] = out["error"]["G_star_pct"]
+    out = res.document(sweep, args.data)
     write_json(args.json, out)
     if args.plot:
         from .plots import master_curve_figure

@@ -2,6 +2,7 @@
 fit MODEL to the frequency sweep(s), predict MSCR (ASTM D7405) at ``--temperature-C`` (64 °C) from it
 and compare with measured MSCR results when given.
 
+The command loads, calls :func:`rheology.mscr.from_sweep` and writes; the work is in the library.
 """
 from __future__ import annotations
 
@@ -10,9 +11,6 @@ import sys
 from asphalt_dem.errors import InputError
 from asphalt_dem.fileio import write_json
 from asphalt_dem.measurements import load
-
-HELP = "predict MSCR (ASTM D7405) from a fitted model; compare with measurements"
-
 
 def add_arguments(p):
     p.add_argument("data", nargs="+", help="frequency-sweep CSV file(s) (a file with test=mscr rows is used as measured)")
@@ -28,53 +26,26 @@ def add_arguments(p):
 
 
 def run(args):
-    from . import fit
-    from .mscr import measured_summary, predict
+    from .mscr import from_sweep, matching_level
 
     try:
         levels = tuple(float(s) for s in args.stress_kPa.split(",") if s.strip())
     except ValueError:
         raise InputError(f"'{args.stress_kPa}' is not a list of numbers", field="--stress-kPa",
                          fix="write e.g. 0.1,3.2") from None
-    if not levels or min(levels) <= 0:
-        raise InputError("stress levels must be positive", field="--stress-kPa", fix="write e.g. 0.1,3.2")
-    if args.cycles < 1:
-        raise InputError("--cycles must be ≥ 1", field="--cycles", fix="ASTM D7405 uses 10")
     meas = load(list(args.data) + ([args.measured] if args.measured else []))
-    sweep = meas.sweep
-    T = sweep.temperature_C
-    if not (T.min() - 15 <= args.temperature_C <= T.max() + 15):
-        raise InputError(f"{args.temperature_C:g} °C is far outside the sweep's {T.min():g}–{T.max():g} °C",
-                         field="--temperature-C", fix="give sweep data that bracket the MSCR temperature")
-    res = fit(sweep, args.model, objective=args.objective, tref_C=args.tref_C)
-    pred = predict(res, stress_kPa=levels, temperature_C=args.temperature_C, n_cycles=args.cycles,
-                   curve=bool(args.plot))
-    out = {"model": res.model, "fit": res.to_json(), "temperature_C": args.temperature_C,
-           "method": pred["method"], "predicted": pred["levels"]}
-    meas_sum = None
-    if meas.mscr is not None:
-        meas_sum = measured_summary(meas.mscr)
-        out["measured"] = meas_sum
-        cmp = []
-        for lv in pred["levels"]:
-            mm = [m for m in meas_sum if abs(m["stress_kPa"] - lv["stress_kPa"]) < 1e-9]
-            if mm:
-                m = mm[0]
-                cmp.append({"stress_kPa": lv["stress_kPa"],
-                            "recovery_pct_predicted": lv["recovery_pct"], "recovery_pct_measured": m["recovery_pct"],
-                            "Jnr_1_kPa_predicted": lv["Jnr_1_kPa"], "Jnr_1_kPa_measured": m["Jnr_1_kPa"],
-                            "Jnr_ratio": lv["Jnr_1_kPa"] / m["Jnr_1_kPa"]})
-        out["comparison"] = cmp
-    write_json(args.json, {k: v for k, v in out.items()})
+    out, pred, meas_sum = from_sweep(meas.sweep, args.model, meas.mscr, temperature_C=args.temperature_C,
+                                     stress_kPa=levels, n_cycles=args.cycles, objective=args.objective,
+                                     tref_C=args.tref_C, curve=bool(args.plot))
+    write_json(args.json, out)
     if args.plot:
         from .plots import mscr_figure
 
         mscr_figure(pred, args.plot, meas_sum)
     for lv in pred["levels"]:
         line = f"{lv['stress_kPa']:g} kPa: R {lv['recovery_pct']:.2f} %, Jnr {lv['Jnr_1_kPa']:.4g} 1/kPa"
-        if meas_sum:
-            mm = [m for m in meas_sum if abs(m["stress_kPa"] - lv["stress_kPa"]) < 1e-9]
-            if mm:
-                line += f"  (measured R {mm[0]['recovery_pct']:.2f} %, Jnr {mm[0]['Jnr_1_kPa']:.4g})"
+        m = matching_level(meas_sum, lv["stress_kPa"])
+        if m is not None:
+            line += f"  (measured R {m['recovery_pct']:.2f} %, Jnr {m['Jnr_1_kPa']:.4g})"
         print(line, file=sys.stderr)
     return 0

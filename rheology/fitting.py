@@ -26,7 +26,7 @@ from scipy.optimize import least_squares
 from asphalt_dem.errors import InputError
 
 from .model import Model, parse_model, state_of
-from .tts import model_free_shifts
+from .isotherms import model_free_shifts
 
 OBJECTIVES = ("default", "lin2020", "vignali")
 
@@ -64,9 +64,12 @@ def error_measures(Gm, sweep):
 
 @dataclass
 class FitResult:
-    """The outcome of :func:`fit`; ``bool(result)`` is False when the optimiser failed."""
+    """The outcome of :func:`fit`; ``bool(result)`` is False when the optimiser failed.
 
-    model_obj: Model
+    ``model`` is the fitted, data-bound :class:`~rheology.model.Model` (``str(result.model)`` and
+    ``result.model.string`` give its text, as in the JSON's ``model``); ``theta`` its natural values."""
+
+    model: Model
     theta: np.ndarray
     stderr_arr: np.ndarray
     z: np.ndarray
@@ -88,12 +91,8 @@ class FitResult:
     fixed: dict = field(default_factory=dict)
 
     @property
-    def model(self):
-        return self.model_obj.string
-
-    @property
     def param_names(self):
-        return list(self.model_obj.pset.names)
+        return list(self.model.pset.names)
 
     @property
     def params(self):
@@ -108,21 +107,21 @@ class FitResult:
 
     def predict(self, sweep):
         """Model G* (complex, Pa) at the points of ``sweep``."""
-        return self.model_obj.complex_modulus(self.theta, sweep)
+        return self.model.complex_modulus(self.theta, sweep)
 
     def log_shift(self, sweep):
         """log10 of the total horizontal shift (all time effects) at each point of ``sweep``."""
-        return self.model_obj.log_shift(self.theta, state_of(sweep))
+        return self.model.log_shift(self.theta, state_of(sweep))
 
     def reduced_omega(self, sweep):
         return sweep.omega * 10.0 ** self.log_shift(sweep)
 
     def shift_factors(self, temperatures):
-        """{T: log10 a_T} of the tts effect (0 everywhere without tts)."""
+        """{T: log10 a_T} of the temperature-shift effect (tts; 0 everywhere without one)."""
         out = {}
-        for i, e in enumerate(self.model_obj.effects, 1):
-            if e.name == "tts":
-                th = self.model_obj.component(self.theta, i)
+        for i, e in enumerate(self.model.effects, 1):
+            if e.temperature_shift:
+                th = self.model.component(self.theta, i)
                 T = np.asarray(sorted(set(map(float, temperatures))))
                 la = e.log_shift(th, {"temperature_C": T, "specimen": np.array([None] * len(T)),
                                       "conditions": {}})
@@ -132,11 +131,26 @@ class FitResult:
     def to_json(self):
         """The contract's fit JSON (extended); undefined standard errors are null."""
         se = {k: (v if math.isfinite(v) else None) for k, v in self.stderr.items()}
-        return {"model": self.model, "params": self.params, "stderr": se, "fixed": list(self.fixed),
+        return {"model": self.model.string, "params": self.params, "stderr": se, "fixed": list(self.fixed),
                 "error": dict(self.error), "bic": self.bic, "aic": self.aic, "n_points": self.n_points,
                 "objective": self.objective, "tref_C": self.tref_C,
                 "converged": bool(self.success), "message": self.message, "n_starts": self.n_starts,
                 "wall_s": self.wall_s}
+
+    def document(self, sweep, data=()):
+        """The ``fit`` command's JSON: :meth:`to_json` plus ``shift_factors`` (log10 a_T per data
+        temperature), ``data`` (the files), ``test``, the data's ``kk_check`` and, for a dynamic-modulus
+        sweep, ``error.E_star_pct`` (the same number as ``G_star_pct``)."""
+        from .kk import kk_check
+
+        out = self.to_json()
+        out["shift_factors"] = {f"{T:g}": v for T, v in self.shift_factors(np.unique(sweep.temperature_C)).items()}
+        out["data"] = [str(p) for p in data]
+        out["test"] = sweep.test
+        out["kk_check"] = kk_check(sweep).to_json()
+        if sweep.test == "dynmod":
+            out["error"]["E_star_pct"] = out["error"]["G_star_pct"]
+        return out
 
 
 def _perturb(pset, theta, rng, scale=0.7):
@@ -160,8 +174,7 @@ def initial_theta(model, sweep, init=None):
     pset = model.pset
     theta = pset.init().astype(float)
     ctx = {"tref_C": model.tref_C}
-    has_tts = any(e.name == "tts" for e in model.effects)
-    if has_tts:
+    if any(e.temperature_shift for e in model.effects):
         ctx["free_shifts"] = model_free_shifts(sweep, model.tref_C)
     # time effects first, so the base guess sees (approximately) reduced frequencies
     for i, e in enumerate(model.effects, 1):

@@ -74,11 +74,11 @@ def booij_thoone(omega, mod, phase):
 
 def superposition_check(sweep, tol_pct=5.0, tol_deg=1.5):
     """Time–temperature superposition test: per specimen, the isotherms are shifted by model-free
-    horizontal shifts (:func:`rheology.tts.model_free_shifts`) and ONE free spectrum is fitted to the
+    horizontal shifts (:func:`rheology.isotherms.model_free_shifts`) and ONE free spectrum is fitted to the
     whole master curve.  Where it cannot follow the data (typically the phase: separate branches in
     the Black diagram), the material is thermorheologically complex and no LVE model with a single
     shift per temperature fits it to within the noise."""
-    from .tts import model_free_shifts
+    from .isotherms import model_free_shifts
 
     per, bad = [], []
     for spec in dict.fromkeys(sweep.specimen.tolist()):

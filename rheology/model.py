@@ -37,6 +37,9 @@ class Model:
     def string(self):
         return "+".join([self.base.string] + [e.string for e in self.effects])
 
+    def __str__(self):
+        return self.string
+
     def _build(self):
         comps = [self.base] + self.effects
         ps, self.slices = [], []
@@ -185,7 +188,7 @@ def parse_model(text, sweep=None, tref_C=None):
     m = Model(base, effs, text)
     if sweep is not None:
         m.bind(sweep, tref_C)
-    elif not effs or all(not (e.takes_column or e.name in ("tts", "specimen")) for e in effs):
+    elif not effs or all(not e.params_from_data for e in effs):
         m.bind_static()
     return m
 

@@ -89,3 +89,57 @@ def measured_summary(mscr):
                     "Jnr_1_kPa": float(np.mean(mscr.Jnr_1_kPa[m])), "n": int(m.sum()),
                     "temperature_C": float(np.mean(mscr.temperature_C[m]))})
     return out
+
+
+def matching_level(measured, stress_kPa):
+    """The measured summary (:func:`measured_summary` row) at ``stress_kPa``, or None."""
+    mm = [m for m in measured or () if abs(m["stress_kPa"] - stress_kPa) < 1e-9]
+    return mm[0] if mm else None
+
+
+def compare(pred_levels, measured):
+    """Predicted against measured R and Jnr, one row per predicted stress level that was measured."""
+    out = []
+    for lv in pred_levels:
+        m = matching_level(measured, lv["stress_kPa"])
+        if m is not None:
+            out.append({"stress_kPa": lv["stress_kPa"],
+                        "recovery_pct_predicted": lv["recovery_pct"], "recovery_pct_measured": m["recovery_pct"],
+                        "Jnr_1_kPa_predicted": lv["Jnr_1_kPa"], "Jnr_1_kPa_measured": m["Jnr_1_kPa"],
+                        "Jnr_ratio": lv["Jnr_1_kPa"] / m["Jnr_1_kPa"]})
+    return out
+
+
+def from_sweep(sweep, model, measured=None, *, temperature_C=64.0, stress_kPa=(0.1, 3.2), n_cycles=10,
+               objective="default", tref_C=None, curve=False):
+    """Fit ``model`` to the frequency ``sweep``, predict MSCR at ``temperature_C`` and compare it with the
+    ``measured`` MSCR (:class:`asphalt_dem.measurements.Mscr`, optional).
+
+    Returns ``(document, prediction, measured summary or None)``: the document is the ``mscr`` command's
+    JSON (model, fit, temperature_C, method, predicted, and with measurements measured and comparison).
+    A stress level ≤ 0, fewer than one cycle or a temperature far (> 15 °C) outside the sweep's is an
+    :class:`~asphalt_dem.errors.InputError`.
+    """
+    from asphalt_dem.errors import InputError
+
+    from .fitting import fit
+
+    levels = tuple(float(s) for s in stress_kPa)
+    if not levels or min(levels) <= 0:
+        raise InputError("stress levels must be positive", field="--stress-kPa", fix="write e.g. 0.1,3.2")
+    if n_cycles < 1:
+        raise InputError("--cycles must be ≥ 1", field="--cycles", fix="ASTM D7405 uses 10")
+    T = sweep.temperature_C
+    if not (T.min() - 15 <= temperature_C <= T.max() + 15):
+        raise InputError(f"{temperature_C:g} °C is far outside the sweep's {T.min():g}–{T.max():g} °C",
+                         field="--temperature-C", fix="give sweep data that bracket the MSCR temperature")
+    res = fit(sweep, model, objective=objective, tref_C=tref_C)
+    pred = predict(res, stress_kPa=levels, temperature_C=temperature_C, n_cycles=n_cycles, curve=curve)
+    doc = {"model": res.model.string, "fit": res.to_json(), "temperature_C": temperature_C,
+           "method": pred["method"], "predicted": pred["levels"]}
+    meas_sum = None
+    if measured is not None:
+        meas_sum = measured_summary(measured)
+        doc["measured"] = meas_sum
+        doc["comparison"] = compare(pred["levels"], meas_sum)
+    return doc, pred, meas_sum

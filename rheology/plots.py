@@ -23,7 +23,7 @@ def master_curve_figure(sweep, fit, path, title=None):
     mod = "G" if sweep.test == "dsr" else "E"
     wr = fit.reduced_omega(sweep)
     Gm = fit.predict(sweep)
-    model = fit.model_obj
+    model = fit.model
     state = one_state(model)
     lo, hi = np.log10(wr.min()) - 0.5, np.log10(wr.max()) + 0.5
     ww = np.logspace(lo, hi, 300)
@@ -71,6 +71,8 @@ def master_curve_figure(sweep, fit, path, title=None):
 
 def mscr_figure(pred, path, measured=None):
     """Predicted MSCR strain history (needs ``predict(..., curve=True)``) with R and Jnr."""
+    from .mscr import matching_level
+
     plt = _fig()
     fig, (ax, ax2) = plt.subplots(2, 1, figsize=(9, 7.5))
     t = np.asarray(pred["time_s"])
@@ -87,10 +89,9 @@ def mscr_figure(pred, path, measured=None):
     txt = []
     for lv in pred["levels"]:
         s = f"{lv['stress_kPa']:g} kPa: R {lv['recovery_pct']:.1f} %, Jnr {lv['Jnr_1_kPa']:.3g} 1/kPa"
-        if measured:
-            mm = [m for m in measured if abs(m["stress_kPa"] - lv["stress_kPa"]) < 1e-9]
-            if mm:
-                s += f"  (measured R {mm[0]['recovery_pct']:.1f} %, Jnr {mm[0]['Jnr_1_kPa']:.3g})"
+        mm = matching_level(measured, lv["stress_kPa"])
+        if mm is not None:
+            s += f"  (measured R {mm['recovery_pct']:.1f} %, Jnr {mm['Jnr_1_kPa']:.3g})"
         txt.append(s)
     ax.text(0.02, 0.97, "\n".join(txt), transform=ax.transAxes, va="top", fontsize=8)
     ax.grid(True, alpha=0.3)

@@ -31,7 +31,7 @@ def one_state(model, temperature_C=None, conditions=None, specimen=None):
     conds = {k: np.array([float(v)]) for k, v in (conditions or {}).items()}
     # condition columns an effect needs but the caller did not give: at their reference value
     for e in model.effects:
-        col = e.arg if e.takes_column else ("strain_pct" if e.name == "nonlinear" else None)
+        col = e.column
         if col and col not in conds:
             conds[col] = np.array([getattr(e, "ref", 0.0)])
     return {"temperature_C": np.array([T]), "specimen": np.array([specimen], dtype=object), "conditions": conds}
@@ -153,7 +153,7 @@ def spectrum_relaxation(model, theta, t, state):
 
 def _model_theta(obj, theta):
     if theta is None:
-        return obj.model_obj, np.asarray(obj.theta, float)
+        return obj.model, np.asarray(obj.theta, float)
     return obj, np.asarray(theta, float)
 
 

@@ -14,6 +14,10 @@ class KelvinEffect(Effect):
     meaning = "one more Kelvin element in series: a wider retardation spectrum"
     needs = "a frequency sweep (any data)"
     signature = "residual waves across frequency decades"
+    verdict = ("the residuals wave across the frequency decades: the retardation spectrum is wider than one "
+               "Kelvin element can give — another delayed-elastic mechanism")
+    repeatable = True
+    acts_in_frequency = True
 
     def make_params(self, sweep, ctx):
         s = self.suffix

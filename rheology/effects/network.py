@@ -14,6 +14,9 @@ class Network(Effect):
     meaning = "a parallel elastic network giving an equilibrium modulus (skeleton, polymer or rubber network)"
     needs = "a frequency sweep reaching low reduced frequencies"
     signature = "phase angle falls again at low reduced frequency"
+    verdict = ("the phase angle falls again at low reduced frequency where a fluid would approach 90°: an "
+               "equilibrium modulus is missing — an aggregate skeleton or a polymer network")
+    acts_in_frequency = True
 
     def make_params(self, sweep, ctx):
         return [Param(f"Ge{self.suffix}_Pa", 1e3, null=0.0, unit="Pa", doc="equilibrium modulus")]

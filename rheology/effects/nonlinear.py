@@ -14,6 +14,11 @@ class Nonlinear(Effect):
     meaning = "strain-amplitude softening: the modulus falls with strain at fixed frequency"
     needs = "a condition column strain_pct that varies across the data"
     signature = "modulus falls with strain at fixed frequency"
+    verdict = "the modulus falls with strain amplitude at fixed frequency: the tests leave the linear range"
+    column = "strain_pct"
+    #: exp(b·strain) of stiffening:strain_pct is exactly exp(−c·strain) (a constant factor is absorbed by the
+    #: base moduli), so only the named physical effect is offered
+    duplicates = ("stiffening:strain_pct",)
 
     def applicable(self, sweep):
         return check_column(sweep, "strain_pct", "nonlinear")

@@ -67,6 +67,10 @@ class SpecimenEffect(Effect):
                "trimming error, specimen-to-specimen variation)")
     needs = "at least two specimens of one condition (replicates, column specimen)"
     signature = "replicates of one condition agree in phase, differ in modulus"
+    verdict = ("the replicates of one condition agree in phase but not in modulus: a specimen-to-specimen "
+               "factor (gap, trimming, geometry or genuine specimen variation)")
+    params_from_data = True  # one factor per specimen of the data
+    per_specimen = True  # the per-specimen factor that condition effects are weighed against (diagnose)
 
     def applicable(self, sweep):
         n = len(dict.fromkeys(sweep.specimen))

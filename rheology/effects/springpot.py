@@ -19,6 +19,9 @@ class Springpot(Effect):
     meaning = "a fractional (parabolic) element in series: a power-law spectrum"
     needs = "a frequency sweep (any data)"
     signature = "constant-slope, constant-phase stretches"
+    verdict = ("the master curve has long stretches of constant slope and nearly constant phase: a power-law "
+               "(fractional) spectrum, typical of bitumen's broad relaxation")
+    acts_in_frequency = True
 
     def make_params(self, sweep, ctx):
         s = self.suffix

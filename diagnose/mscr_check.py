@@ -73,7 +73,7 @@ def compare_mscr(m, fits):
         try:
             pred = predict_levels(fit, stresses, T)
         except Exception as e:  # noqa: BLE001 - report, do not hide
-            res["models"][label] = {"model": getattr(fit, "model", label), "error": f"{type(e).__name__}: {e}"}
+            res["models"][label] = {"model": str(getattr(fit, "model", label)), "error": f"{type(e).__name__}: {e}"}
             continue
         lv = {}
         for s in stresses:
@@ -81,7 +81,7 @@ def compare_mscr(m, fits):
             mm = meas[s]
             lv[str(s)] = {**p, "recovery_diff_points": p["recovery_pct"] - mm["recovery_pct"],
                           "Jnr_diff_pct": 100.0 * (p["Jnr_1_kPa"] / mm["Jnr_1_kPa"] - 1.0)}
-        res["models"][label] = {"model": getattr(fit, "model", label), "levels": lv}
+        res["models"][label] = {"model": str(getattr(fit, "model", label)), "levels": lv}
     if len(stresses) >= 2:
         lo, hi = stresses[0], stresses[-1]
         a, b = meas[lo], meas[hi]

@@ -1,17 +1,14 @@
-"""Time–temperature superposition helpers: model-free shifting, shift laws, master curves.
+"""The isotherms of a sweep and their model-free shifting onto one master curve (no model, no shift law).
 
 :func:`model_free_shifts` shifts each isotherm onto its neighbour where their |G*| ranges overlap
 (log ω at equal log|G*|, replicates averaged; across a gap the end slopes extrapolate) and chains the
-pairwise shifts to the reference temperature.  It gives the initial shift factors of every fit
-(and the initial WLF/Arrhenius constants through :func:`fit_law`); the final shifts are always
-fitted jointly with the model.
+pairwise shifts to the reference temperature.  It gives the initial shift factors of every fit (the
+``tts`` effect, :mod:`rheology.effects.tts`, fits its WLF/Arrhenius constants to them) and the shifts of
+the superposition check (:mod:`rheology.kk`); the final shifts are always fitted jointly with the model.
 """
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import least_squares
-
-from .effects.tts import arrhenius, wlf
 
 
 def isotherms(sweep):
@@ -60,30 +57,4 @@ def model_free_shifts(sweep, tref_C):
     return dict(zip(T, la.tolist()))
 
 
-def fit_law(law, T, la, tref, params):
-    """Initial constants of a shift law fitted to model-free shifts (dict of natural values)."""
-    T, la = np.asarray(T, float), np.asarray(la, float)
-    if law == "arrhenius":
-        x = 1.0 / (T + 273.15) - 1.0 / (tref + 273.15)
-        ea = float(np.sum(x * la) / max(np.sum(x * x), 1e-30)) * 8.314462618 * np.log(10.0)
-        p = params[0]
-        return {p.name: float(np.clip(ea, p.lo * 1.01, p.hi * 0.99))}
-    p1, p2 = params
-    best = None
-    for c2 in (50.0, 92.0, 150.0, 300.0):
-        c2 = max(c2, p2.lo + 5.0)
-        x0 = np.log([19.0, c2 - p2.lo + 1.0])
-
-        def res(x):
-            return wlf(T, tref, np.exp(x[0]), p2.lo + np.exp(x[1])) - la
-
-        r = least_squares(res, x0, method="lm")
-        if best is None or r.cost < best.cost:
-            best = r
-    c1, c2 = float(np.exp(best.x[0])), float(p2.lo + np.exp(best.x[1]))
-    c1 = float(np.clip(c1, p1.lo * 1.01, p1.hi * 0.99))
-    c2 = float(np.clip(c2, p2.lo + 0.5, p2.hi * 0.99))  # initial value only (the fit is not clipped)
-    return {p1.name: c1, p2.name: c2}
-
-
-__all__ = ["isotherms", "model_free_shifts", "fit_law", "wlf", "arrhenius"]
+__all__ = ["isotherms", "model_free_shifts"]
