@@ -1,7 +1,10 @@
 """The ``asphalt-dem`` command: one subcommand per module, imported only when chosen.
 
-Each subcommand module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``.
-:func:`main` takes an argument list so tests call it in-process. Bad input (an
+:data:`COMMANDS` is the one place that lists them: subcommand NAME is the module ``PKG/cli_NAME.py`` of the
+package whose library it calls, with its one-line help here. Each module defines ``add_arguments(parser)``
+and ``run(args) -> int`` and stays thin: check options, load, call the library, write
+(docs/dev/where-things-go.md, "A new subcommand"). :func:`main` takes an argument list so tests call it
+in-process. Bad input (an
 :class:`~asphalt_dem.errors.InputError`) prints one line and exits 2; an unexpected error prints one
 line and exits 1 unless ``--debug`` asks for the traceback.
 """
@@ -18,10 +21,10 @@ from .errors import InputError, SimulationError
 COMMANDS = {
     "synth": ("imaging.cli_synth", "synthetic asphalt cross-section image with its exact label image"),
     "specimen": ("imaging.cli_specimen", "cross-section image -> disk specimen (.npz) for the 2D DEM"),
-    "itt": ("dem2d.cli", "indirect tensile test of a disk specimen in the bonded 2D DEM"),
-    "fit": ("rheology.cli", "fit a linear-viscoelastic model to DSR / dynamic-modulus data"),
+    "itt": ("dem2d.cli_itt", "indirect tensile test of a disk specimen in the bonded 2D DEM"),
+    "fit": ("rheology.cli_fit", "fit a linear-viscoelastic model to DSR / dynamic-modulus data"),
     "mscr": ("rheology.cli_mscr", "predict MSCR (ASTM D7405) from a fitted model; compare with measurements"),
-    "diagnose": ("diagnose.cli", "find which physical effect a model is missing, add it, show the error fall"),
+    "diagnose": ("diagnose.cli_diagnose", "find which physical effect a model is missing, add it, show the error fall"),
     "calibrate": ("diagnose.dem.cli_calibrate", "fit DEM factors (stiffness, strength, effects) to measured ITT curves"),
     "dsr": ("dem3d.cli_dsr", "virtual DSR frequency sweep on a 3D DEM mastic specimen"),
     "dynmod": ("dem3d.cli_dynmod", "virtual tension-compression dynamic-modulus test on a 3D mixture prism"),

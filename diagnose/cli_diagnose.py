@@ -21,7 +21,10 @@ def add_arguments(p):
     p.add_argument("--no-kk", action="store_true", help="skip the Kramers-Kronig check of the data")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     g = p.add_argument_group("DEM diagnosis (--dem): the DEM's virtual test against measured curves")
-    g.add_argument("--dem", choices=["itt"], help="diagnose the DEM on this virtual test instead of a rheology model")
+    from .dem.protocol import TESTS
+
+    g.add_argument("--dem", choices=sorted(TESTS),
+                   help="diagnose the DEM on this virtual test instead of a rheology model")
     g.add_argument("--specimens", metavar="DIR", help="--dem: folder with DIR/SPECIMEN.npz of every measured specimen")
     g.add_argument("--params", metavar="START.json", help="--dem: start parameter set (dem2d JSON)")
     g.add_argument("--preset", help="--dem: start from a named dem2d preset instead (default sheng2020)")
