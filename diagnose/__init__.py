@@ -1,5 +1,12 @@
 """diagnose: hold a model against measurements, find which physical effect is missing, add it.
 
+What it owns: the noise floor and residual tables (``residuals``), the candidates read from rheology's
+effect library without naming any effect (``library``), the score test, refits and the ladder's decisions
+(``ranking``), the one-shot :func:`diagnose` (``core``), the verdict (``verdict``), the MSCR comparison
+(``mscr_check``), the report (``report``), planted-effect test data (``synthetic``) and the ``diagnose``
+command (``cli_diagnose``); ``diagnose/dem/`` is the same for the DEM (calibrate, DEM effects, the
+virtual-test protocol).
+
 Public functions (imported lazily, so ``import diagnose`` stays cheap):
 
 * :func:`diagnose` (``diagnose.core``) — the error ladder from a start model; returns a ``Diagnosis``
