@@ -1,6 +1,6 @@
 """The frequency-sweep model asked for MSCR (ASTM D7405) and held against the measured MSCR.
 
-``rheology.mscr.predict`` runs the creep–recovery cycles on a fitted linear-viscoelastic model. A
+:func:`rheology.mscr.predict` runs the creep–recovery cycles on a fitted linear-viscoelastic model. A
 linear model gives the same percent recovery and Jnr at 0.1 and 3.2 kPa; a measured difference larger
 than the replicate scatter is therefore a stress-dependent non-linearity that no linear effect can
 supply. The mismatch at 0.1 kPa (the near-linear level) says what the linear part gets wrong at the
@@ -14,48 +14,22 @@ import math
 import numpy as np
 
 
-def _levels(pred):
-    """Normalise rheology.mscr.predict's answer to {stress_kPa: {"recovery_pct", "Jnr_1_kPa"}}."""
-    out = {}
-    if hasattr(pred, "to_json") and not isinstance(pred, dict):
-        pred = pred.to_json()
-    if isinstance(pred, dict) and "levels" in pred:
-        pred = pred["levels"]
-    if isinstance(pred, dict):
-        items = pred.items()
-        for k, v in items:
-            try:
-                s = float(k)
-            except (TypeError, ValueError):
-                continue
-            v = v if isinstance(v, dict) else vars(v)
-            out[s] = {"recovery_pct": float(v["recovery_pct"]), "Jnr_1_kPa": float(v["Jnr_1_kPa"])}
-        if out:
-            return out
-    for v in pred:
-        v = v if isinstance(v, dict) else vars(v)
-        out[float(v["stress_kPa"])] = {"recovery_pct": float(v["recovery_pct"]), "Jnr_1_kPa": float(v["Jnr_1_kPa"])}
-    return out
-
-
 def predict_levels(fit, stresses, temperature_C):
+    """{stress_kPa: {"recovery_pct", "Jnr_1_kPa"}} of :func:`rheology.mscr.predict` on ``fit``."""
     from rheology import mscr as rm
 
     with np.errstate(all="ignore"):
-        return _levels(rm.predict(fit, stress_kPa=tuple(stresses), temperature_C=temperature_C))
+        pred = rm.predict(fit, stress_kPa=tuple(stresses), temperature_C=temperature_C)
+    return {float(v["stress_kPa"]): {"recovery_pct": float(v["recovery_pct"]), "Jnr_1_kPa": float(v["Jnr_1_kPa"])}
+            for v in pred["levels"]}
 
 
 def measured_levels(m):
-    """Mean, scatter and count of the measured MSCR per stress level."""
-    out = {}
-    for s in sorted(set(np.round(m.stress_kPa, 6))):
-        sel = np.isclose(m.stress_kPa, s)
-        r, j = m.recovery_pct[sel], m.Jnr_1_kPa[sel]
-        n = int(sel.sum())
-        out[float(s)] = {"recovery_pct": float(r.mean()), "Jnr_1_kPa": float(j.mean()), "n": n,
-                         "recovery_sd": float(r.std(ddof=1)) if n > 1 else None,
-                         "Jnr_sd": float(j.std(ddof=1)) if n > 1 else None}
-    return out
+    """Mean, scatter and count of the measured MSCR per stress level (:func:`rheology.mscr.measured_summary`)."""
+    from rheology.mscr import measured_summary
+
+    keys = ("recovery_pct", "Jnr_1_kPa", "n", "recovery_sd", "Jnr_sd")
+    return {row["stress_kPa"]: {k: row[k] for k in keys} for row in measured_summary(m)}
 
 
 def compare_mscr(m, fits):

@@ -1,7 +1,7 @@
 """Macroscopic viscoelastic parameters → contact parameters (2D disks, 3D spheres) and back.
 
-Owned by the dem3d helper; dem2d may use it. Everything is SI: moduli Pa, viscosities Pa·s, contact
-stiffnesses N/m, contact viscosities N·s/m, lengths m.
+Used by both DEMs (dem3d/dsr.py, dem3d/dynmod.py, dem2d/mortar.py). Everything is SI: moduli Pa,
+viscosities Pa·s, contact stiffnesses N/m, contact viscosities N·s/m, lengths m.
 
 The conversion is a length: a bar of modulus E, cross-section A and length L is a spring
 k = α·E·A/L (the capsule–asphalt study's contact calibration, with its scaling coefficient α) and a

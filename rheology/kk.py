@@ -18,7 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import nnls
+
+from .timedomain import nnls_fit
 
 
 @dataclass
@@ -53,10 +54,7 @@ def free_spectrum_fit(omega, G, per_decade=8, margin=2.0):
     tau = 1.0 / np.logspace(lo, hi, int((hi - lo) * per_decade) + 1)
     iwt = 1j * omega[:, None] * tau[None, :]
     cols = np.concatenate([np.ones((len(omega), 1)), iwt / (1.0 + iwt)], axis=1)
-    sc = np.abs(G)[:, None]
-    A = np.concatenate([(cols / sc).real, (cols / sc).imag])
-    b = np.concatenate([(G / sc[:, 0]).real, (G / sc[:, 0]).imag])
-    c, _ = nnls(A, b, maxiter=100 * A.shape[1])
+    c = nnls_fit(cols, G, 100)
     return cols @ c, tau, c
 
 

@@ -81,13 +81,17 @@ def predict(fit_or_model, theta=None, stress_kPa=(0.1, 3.2), temperature_C=64.0,
 
 
 def measured_summary(mscr):
-    """Mean measured R and Jnr per stress level (replicates averaged) from a Measurements.mscr."""
+    """Mean measured R and Jnr per stress level (replicates averaged) from a Measurements.mscr, with the
+    replicates' standard deviations (``recovery_sd``, ``Jnr_sd``; None for one replicate). Stress levels
+    equal to 6 decimals are one level."""
     out = []
-    for s in sorted(set(mscr.stress_kPa.tolist())):
-        m = mscr.stress_kPa == s
-        out.append({"stress_kPa": float(s), "recovery_pct": float(np.mean(mscr.recovery_pct[m])),
-                    "Jnr_1_kPa": float(np.mean(mscr.Jnr_1_kPa[m])), "n": int(m.sum()),
-                    "temperature_C": float(np.mean(mscr.temperature_C[m]))})
+    for s in sorted(set(np.round(mscr.stress_kPa, 6).tolist())):
+        m = np.isclose(mscr.stress_kPa, s)
+        r, j, n = mscr.recovery_pct[m], mscr.Jnr_1_kPa[m], int(m.sum())
+        out.append({"stress_kPa": float(s), "recovery_pct": float(np.mean(r)), "Jnr_1_kPa": float(np.mean(j)),
+                    "n": n, "temperature_C": float(np.mean(mscr.temperature_C[m])),
+                    "recovery_sd": float(r.std(ddof=1)) if n > 1 else None,
+                    "Jnr_sd": float(j.std(ddof=1)) if n > 1 else None})
     return out
 
 

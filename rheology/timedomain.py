@@ -123,6 +123,16 @@ def _grid(t, per_decade=30, margin=3):
     return tau, w
 
 
+def nnls_fit(cols, target, maxiter_per_column):
+    """Non-negative weights c with cols @ c ≈ target (complex), each point's real and imaginary parts
+    scaled by its |target| (relative error); scipy's NNLS with ``maxiter_per_column`` × columns steps."""
+    scale = np.abs(target)[:, None]
+    A = np.concatenate([(cols / scale).real, (cols / scale).imag])
+    b = np.concatenate([(target / scale[:, 0]).real, (target / scale[:, 0]).imag])
+    c, _ = nnls(A, b, maxiter=maxiter_per_column * A.shape[1])
+    return c
+
+
 def spectrum_creep(model, theta, t, state):
     """J(t) from a non-negative discrete retardation spectrum fitted to J*(ω) = 1/G*(ω)."""
     tau, w = _grid(t)
@@ -130,10 +140,7 @@ def spectrum_creep(model, theta, t, state):
     J = 1.0 / G
     iw = 1j * w[:, None]
     cols = np.concatenate([np.ones((len(w), 1)), 1.0 / iw, 1.0 / (1.0 + iw * tau[None, :])], axis=1)
-    scale = np.abs(J)[:, None]
-    A = np.concatenate([(cols / scale).real, (cols / scale).imag])
-    b = np.concatenate([(J / scale[:, 0]).real, (J / scale[:, 0]).imag])
-    c, _ = nnls(A, b, maxiter=50 * A.shape[1])
+    c = nnls_fit(cols, J, 50)
     tt = np.asarray(t, float)
     return c[0] + c[1] * tt + np.sum(c[2:] * (1.0 - np.exp(-tt[..., None] / tau)), axis=-1)
 
@@ -143,10 +150,7 @@ def spectrum_relaxation(model, theta, t, state):
     G = model.evaluate(theta, w, _state_rep(state, len(w)))
     iwt = 1j * w[:, None] * tau[None, :]
     cols = np.concatenate([np.ones((len(w), 1)), iwt / (1.0 + iwt)], axis=1)
-    scale = np.abs(G)[:, None]
-    A = np.concatenate([(cols / scale).real, (cols / scale).imag])
-    b = np.concatenate([(G / scale[:, 0]).real, (G / scale[:, 0]).imag])
-    c, _ = nnls(A, b, maxiter=50 * A.shape[1])
+    c = nnls_fit(cols, G, 50)
     tt = np.asarray(t, float)
     return c[0] + np.sum(c[1:] * np.exp(-tt[..., None] / tau), axis=-1)
 

@@ -26,11 +26,10 @@ these attributes), listed in ``_MODULES``; nothing outside this folder names it.
 """
 from __future__ import annotations
 
-import importlib
-
 import numpy as np
 
 from asphalt_dem.errors import InputError
+from asphalt_dem.registry import lazy_registry
 
 EFFECTS = {}
 _MODULES = ("tts", "kelvin", "springpot", "network", "stiffening", "shift", "specimen", "nonlinear")
@@ -40,24 +39,7 @@ KIND_NOUN = {"time": "time shift", "series": "series element", "parallel": "para
              "vertical": "vertical factor"}
 
 
-def register(cls):
-    EFFECTS[cls.name] = cls
-    return cls
-
-
-def _load():
-    if len(EFFECTS) < len(_MODULES):
-        for m in _MODULES:
-            importlib.import_module(f"{__name__}.{m}")
-    return EFFECTS
-
-
-def known():
-    return sorted(_load())
-
-
-def get(name):
-    return _load().get(name)
+register, _load, known, get = lazy_registry(__name__, _MODULES, EFFECTS)
 
 
 class Effect:

@@ -14,32 +14,15 @@ A model is a class with ``name``, ``takes_arg`` (``kelvin:N``, ``maxwell:N``), `
 """
 from __future__ import annotations
 
-import importlib
-
 import numpy as np
+
+from asphalt_dem.registry import lazy_registry
 
 MODELS = {}
 _MODULES = ("burgers", "kelvin", "maxwell", "huet_sayegh", "s2p1d", "cam")
 
 
-def register(cls):
-    MODELS[cls.name] = cls
-    return cls
-
-
-def _load():
-    if len(MODELS) < len(_MODULES):
-        for m in _MODULES:
-            importlib.import_module(f"{__name__}.{m}")
-    return MODELS
-
-
-def known():
-    return sorted(_load())
-
-
-def get(name):
-    return _load().get(name)
+register, _load, known, get = lazy_registry(__name__, _MODULES, MODELS)
 
 
 class BaseModel:
