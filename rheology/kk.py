@@ -18,7 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import nnls
+
+from .timedomain import nnls_fit
 
 
 @dataclass
@@ -53,10 +54,7 @@ def free_spectrum_fit(omega, G, per_decade=8, margin=2.0):
     tau = 1.0 / np.logspace(lo, hi, int((hi - lo) * per_decade) + 1)
     iwt = 1j * omega[:, None] * tau[None, :]
     cols = np.concatenate([np.ones((len(omega), 1)), iwt / (1.0 + iwt)], axis=1)
-    sc = np.abs(G)[:, None]
-    A = np.concatenate([(cols / sc).real, (cols / sc).imag])
-    b = np.concatenate([(G / sc[:, 0]).real, (G / sc[:, 0]).imag])
-    c, _ = nnls(A, b, maxiter=100 * A.shape[1])
+    c = nnls_fit(cols, G, 100)
     return cols @ c, tau, c
 
 
@@ -74,11 +72,11 @@ def booij_thoone(omega, mod, phase):
 
 def superposition_check(sweep, tol_pct=5.0, tol_deg=1.5):
     """Time–temperature superposition test: per specimen, the isotherms are shifted by model-free
-    horizontal shifts (:func:`rheology.tts.model_free_shifts`) and ONE free spectrum is fitted to the
+    horizontal shifts (:func:`rheology.isotherms.model_free_shifts`) and ONE free spectrum is fitted to the
     whole master curve.  Where it cannot follow the data (typically the phase: separate branches in
     the Black diagram), the material is thermorheologically complex and no LVE model with a single
     shift per temperature fits it to within the noise."""
-    from .tts import model_free_shifts
+    from .isotherms import model_free_shifts
 
     per, bad = [], []
     for spec in dict.fromkeys(sweep.specimen.tolist()):
