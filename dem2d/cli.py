@@ -34,7 +34,7 @@ def add_arguments(p):
 
 def run(args):
     from asphalt_dem.errors import InputError
-    from imaging.specimen_io import load_specimen
+    from asphalt_dem.specimen_io import load_specimen
 
     from .itt import run_itt
 

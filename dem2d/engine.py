@@ -12,12 +12,13 @@ import numpy as np
 
 from asphalt_dem.errors import InputError, SimulationError
 from asphalt_dem.jit import set_threads
+from asphalt_dem.phases import NAMES
 import numba
 
 from . import kernels as K
 from . import params as prm
 
-PHASE_NAMES = {1: "mortar", 2: "aggregate", 3: "rap"}
+PHASE_NAMES = {p: NAMES[p] for p in (1, 2, 3)}
 
 
 class System:

@@ -11,7 +11,7 @@ import hashlib
 
 import numpy as np
 
-from imaging.specimen_io import Specimen
+from asphalt_dem.specimen_io import Specimen
 
 
 def lattice_disc(diameter_mm, disk_mm, lattice="hex"):
@@ -42,7 +42,7 @@ def lattice_disc(diameter_mm, disk_mm, lattice="hex"):
 def make_disc_specimen(diameter_mm=50.0, disk_mm=0.5, *, lattice="hex", agg_fraction=0.45, rap_pct=0.0,
                        void_fraction=0.0, grain_mm=(2.0, 6.0), thickness_mm=50.0, seed=0,
                        homogeneous=None):
-    """A disc specimen (imaging.specimen_io.Specimen) with circular aggregate grains.
+    """A disc specimen (asphalt_dem.specimen_io.Specimen) with circular aggregate grains.
 
     ``agg_fraction``: target area share of grains; ``rap_pct``: share of the grain area that is RAP (phase 3);
     ``grain_mm``: grain radius range (uniform in log); ``homogeneous``: 'mortar' or 'aggregate' for a

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from asphalt_dem.errors import InputError
+from asphalt_dem.phases import is_mortar_bearing
 
 from . import contacts
 
@@ -62,6 +63,11 @@ def class_lookup():
             for s in (0, 1):
                 t[a, b, s] = CLASS_ID[class_of(a, b, bool(s))]
     return t
+
+
+#: the classes with a mortar-bearing phase (asphalt_dem.phases.MORTAR_BEARING), in CLASSES order
+MORTAR_BEARING_CLASSES = tuple(c for c in CLASSES if any(
+    class_of(a, b, bool(s)) == c and is_mortar_bearing(a, b) for a in (1, 2, 3) for b in (1, 2, 3) for s in (0, 1)))
 
 
 _MORTAR = dict(Kmn=1.0e9, Cmn=3.0e10, Kkn=0.5e9, Ckn=2.5e9, Kms=0.4e9, Cms=1.2e10, Kks=0.2e9, Cks=1.0e9)

@@ -1,14 +1,13 @@
 """ITT pictures: load–displacement curve, force chains, velocity fields, crack map (matplotlib, Agg)."""
 from __future__ import annotations
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from asphalt_dem import phases
+from asphalt_dem.plotting import pyplot, save_figure
+
+plt = pyplot()
 from matplotlib.collections import LineCollection  # noqa: E402
-
-from asphalt_dem.fileio import save_figure  # noqa: E402
 
 COMP, TENS = "#1f4e9c", "#d62728"
 
@@ -28,8 +27,8 @@ def curve_figure(d_mm, f_kN, measured=None, title="ITT load–displacement"):
     return fig
 
 
-PHASE_COLOURS = {1: "#f2e6c9", 2: "#c8c8c8", 3: "#9c8a7a"}
-PHASE_LABELS = {1: "mortar", 2: "aggregate", 3: "RAP"}
+PHASE_COLOURS = {p: phases.BY_ID[p].tint for p in (1, 2, 3)}  # pale: force chains are drawn over them
+PHASE_LABELS = {p: phases.label(p) for p in (1, 2, 3)}
 
 
 def force_chain_axes(ax, pos_m, ci, cj, fn, cflag, title, fmax=None, phase=None, rad_m=None):

@@ -125,7 +125,7 @@ def synth_specimens(gradation, seeds, out_dir, *, prefix="section", names=None, 
     """Write one specimen per seed as ``out_dir/NAME.npz`` (NAME = ``names[i]`` or ``PREFIX-sSEED``) and
     ``out_dir/sections.json`` (name → seed, gradation, source, disk counts, coarse fraction). An existing
     file made from the same gradation, seed and options is kept (sections take seconds each)."""
-    from imaging.specimen_io import load_specimen, save_specimen
+    from asphalt_dem.specimen_io import load_specimen, save_specimen
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -2,17 +2,15 @@
 stress–strain loops, |G*| and δ against frequency with the analytic curve and measurements."""
 from __future__ import annotations
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from asphalt_dem import phases
+from asphalt_dem.plotting import pyplot, save_figure
 
-from asphalt_dem.fileio import save_figure  # noqa: E402
+from .specimen import PHASES
 
-from .specimen import PHASES  # noqa: E402
-
-PHASE_COLORS = {1: "#3b3b3b", 2: "#c8a165", 3: "#8c6d3f", 4: "#ffffff", 5: "#7fb3d5", 6: "#c0392b"}
+plt = pyplot()
+PHASE_COLORS = {p.id: p.colour for p in phases.TABLE if p.id}
 
 
 def plot_specimen(spec, path, title=None):

@@ -1,7 +1,7 @@
 """3D specimens as arrays: bonded simple-cubic lattices (DSR cylinder, mixture prism), phases.
 
-Phase ids extend the contract's (0 outside, 1 mortar/mastic binder, 2 virgin aggregate, 3 RAP,
-4 air void) with 5 limestone filler and 6 crumb rubber for the mastic specimens.
+Phase ids are those of :mod:`asphalt_dem.phases` (0 outside, 1 mortar — the binder matrix, "bitumen"
+in a DSR mastic —, 2 virgin aggregate, 3 RAP, 4 air void, 5 limestone filler, 6 crumb rubber).
 
 Why a lattice: a regular lattice of bonded spheres makes the micro→macro conversion exact
 (:mod:`rheology.contact`), puts particles without any overlap, and lets the homogeneous-Burgers
@@ -16,14 +16,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from asphalt_dem import phases
 from asphalt_dem.errors import InputError
 
 from asphalt_dem.jit import njit
 
 from .engine import find_pairs
 
-PHASES = {0: "outside", 1: "bitumen", 2: "aggregate", 3: "rap", 4: "void", 5: "limestone", 6: "rubber"}
-BITUMEN, AGGREGATE, LIMESTONE, RUBBER = 1, 2, 5, 6
+#: id -> name of every phase (asphalt_dem.phases: one table; phase 1, the matrix, is named "mortar", and
+#: "bitumen" is its alias: a DSR mastic's matrix is the bitumen itself)
+PHASES = phases.NAMES
+BITUMEN, AGGREGATE, LIMESTONE, RUBBER = phases.MORTAR, phases.AGGREGATE, phases.LIMESTONE, phases.RUBBER
 #: densities (kg/m³) for phase volumes from masses (Vignali et al. Eqs. 1–7)
 DENSITY = {BITUMEN: 1030.0, AGGREGATE: 2650.0, LIMESTONE: 2700.0, RUBBER: 1150.0}
 
@@ -83,10 +86,9 @@ def phase_volume_fractions(masses, densities=None):
     the known phases). Returns {key: volume fraction}.
     """
     densities = densities or {}
-    names = {v: k for k, v in PHASES.items()}
     vol = {}
     for key, m in masses.items():
-        pid = names.get(key, key)
+        pid = phases.phase_id(key)
         rho = densities.get(key, DENSITY.get(pid))
         if rho is None or rho <= 0:
             raise InputError(f"no density for phase {key!r}", field="densities",
@@ -220,7 +222,7 @@ def assign_phases(spec, fractions, seed=0, clump_size=1, gradation_um=None):
         want = int(round(frac * n_total))
         avail = free[phase[free] == BITUMEN]
         if want > len(avail):
-            raise InputError(f"phase {PHASES.get(pid, pid)} volume fraction {frac} needs {want} "
+            raise InputError(f"phase {phases.name(pid)} volume fraction {frac} needs {want} "
                              f"sites, only {len(avail)} free", field="volume fraction",
                              fix="lower the filler/rubber fractions")
         if not clumps:

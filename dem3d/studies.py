@@ -77,10 +77,9 @@ def filler_trends(particle_mm=0.4, freqs=FREQS, params=P, plot=None,
                              phase_deg=p["phase_deg"], wall_s=out["wall_s"]))
         print(f"{lime:9.2f} {rub:6.2f} " + " ".join(f"{p['G_star_Pa']:11.4g} {p['phase_deg']:5.1f}" for p in out["points"]))
     if plot:
-        import matplotlib
+        from asphalt_dem.plotting import pyplot
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = pyplot()
 
         from asphalt_dem.fileio import save_figure
 

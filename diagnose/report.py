@@ -20,12 +20,9 @@ from .residuals import BANDS, reduced_log_frequency
 
 
 def _plt():
-    import matplotlib
+    from asphalt_dem.plotting import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return pyplot()
 
 
 def _groups(sweep):

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
+from asphalt_dem import phases
+
 #: phase colours (RGB 0..1) used in every picture: outside, mortar, aggregate, RAP, void
-PHASE_COLORS = np.array([[1.0, 1.0, 1.0], [0.35, 0.35, 0.38], [0.90, 0.75, 0.35], [0.80, 0.20, 0.15],
-                         [0.10, 0.45, 0.95]])
-PHASE_LABELS = ("outside", "mortar", "virgin aggregate", "RAP aggregate", "air void")
+PHASE_COLORS, PHASE_LABELS = phases.rgb_table(), tuple(phases.label(p) for p in phases.CONTRACT)
 
 
 def _extent(shape, pixel_mm, center_px):
@@ -108,10 +108,9 @@ def draw_gradation(ax, res, truth=None):
 
 def plot_result(res, path, truth_gradation=None):
     """Write the 2×2 panel picture at ``path`` and the four panels beside it; returns the paths."""
-    import matplotlib
+    from asphalt_dem.plotting import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     from asphalt_dem.fileio import save_figure
 

@@ -3,7 +3,7 @@
 :func:`process_image` works on arrays (a photo or a label image already in memory);
 :func:`image_to_specimen` reads the file(s) first. Both return a :class:`Result` that holds every
 stage's output (outline, phase labels, grains, grain table, gradation, disks, the
-:class:`~imaging.specimen_io.Specimen`) and a JSON-ready :meth:`Result.summary`.
+:class:`~asphalt_dem.specimen_io.Specimen`) and a JSON-ready :meth:`Result.summary`.
 """
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ from .specimen_io import Specimen
 
 #: default specimen thickness (mm): the ITT disc of EN 12697-23 / a 100 mm core cut to 50 mm
 THICKNESS_MM = 50.0
-PHASE_NAMES = ("mortar", "aggregate", "rap", "void")
+PHASE_NAMES = tuple(PHASES[p] for p in (1, 2, 3, 4))
 #: a specimen must measure between these sizes (mm) across: anything else is a wrong pixel size
 MIN_EXTENT_MM, MAX_EXTENT_MM = 5.0, 2000.0
 

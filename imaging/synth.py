@@ -44,17 +44,15 @@ import math
 import numpy as np
 
 from asphalt_dem.errors import InputError
+from asphalt_dem.phases import AGGREGATE, MORTAR, NAMES as _PHASE_NAMES, OUTSIDE, RAP, VOID  # noqa: F401
+
+from ._gradation import SIEVES_MM  # noqa: F401  (standard sieves, mm, coarse to fine)
 
 #: dense AC-16 grading (percent passing by mass; mid-band of a dense asphalt concrete 0/16)
 AC16_DENSE = {
     26.5: 100.0, 19.0: 100.0, 16.0: 95.0, 13.2: 84.0, 9.5: 70.0, 4.75: 48.0, 2.36: 34.0,
     1.18: 24.5, 0.6: 17.5, 0.3: 12.5, 0.15: 9.5, 0.075: 6.0,
 }
-
-#: standard sieves (mm), coarse to fine
-SIEVES_MM = (26.5, 19.0, 16.0, 13.2, 9.5, 4.75, 2.36, 1.18, 0.6, 0.3, 0.15, 0.075)
-
-OUTSIDE, MORTAR, AGGREGATE, RAP, VOID = 0, 1, 2, 3, 4
 
 
 @dataclasses.dataclass
@@ -94,7 +92,7 @@ class Section:
         """Phase area fractions of the specimen (phase name -> fraction of the non-0 pixels)."""
         inside = self.labels > 0
         n = max(int(inside.sum()), 1)
-        names = {MORTAR: "mortar", AGGREGATE: "aggregate", RAP: "rap", VOID: "void"}
+        names = {k: _PHASE_NAMES[k] for k in (MORTAR, AGGREGATE, RAP, VOID)}
         return {name: float((self.labels == k).sum()) / n for k, name in names.items()}
 
 

@@ -9,12 +9,9 @@ from .timedomain import one_state
 
 
 def _fig():
-    import matplotlib
+    from asphalt_dem.plotting import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return pyplot()
 
 
 def master_curve_figure(sweep, fit, path, title=None):

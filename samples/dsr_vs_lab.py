@@ -101,10 +101,9 @@ def main(argv=None):
 
 
 def _plot(curves, binder, temps, path):
-    import matplotlib
+    from asphalt_dem.plotting import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.4))
     colours = {"burgers": "tab:red", "kelvin:4": "tab:blue"}

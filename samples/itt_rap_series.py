@@ -209,7 +209,8 @@ def main(argv=None):
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     rows, runs, specs = [], [], []
-    import matplotlib.pyplot as plt
+    from asphalt_dem.plotting import pyplot
+    plt = pyplot()
 
     seeds = [int(x) for x in str(a.seeds).split(",")]
     for seed in seeds:

@@ -598,7 +598,8 @@ def _short(row):
 
 
 def plot(steps, stats, out, lab_by_id):
-    import matplotlib.pyplot as plt
+    from asphalt_dem.plotting import pyplot
+    plt = pyplot()
 
     fig, axs = plt.subplots(2, 4, figsize=(18, 8), sharex=True)
     for ax, key in zip(axs.T.ravel(), sorted(stats)):

@@ -66,7 +66,7 @@ class MeasuredSpecimen:
     test: dict  # diameter_mm, thickness_mm, rate_mm_min (lab), when given
     source: str  # file
     rows: list  # file row of each point
-    spec: object = None  # imaging.specimen_io.Specimen
+    spec: object = None  # asphalt_dem.specimen_io.Specimen
     spec_path: str = ""
     spec_hash: str = ""
 
@@ -273,7 +273,7 @@ def _read_csv(path):
 
 
 def _attach_specimens(ds, specimens_dir, specimens):
-    from imaging.specimen_io import load_specimen
+    from asphalt_dem.specimen_io import load_specimen
 
     for ms in ds.specimens:
         if specimens is not None and ms.specimen in specimens:

@@ -17,12 +17,9 @@ from asphalt_dem.fileio import atomic_path, save_figure
 
 
 def _plt():
-    import matplotlib
+    from asphalt_dem.plotting import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return pyplot()
 
 
 def _group_label(key):

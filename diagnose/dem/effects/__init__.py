@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from asphalt_dem.errors import InputError
 
 #: contact classes that carry mortar (their Burgers elements are the mortar's viscoelasticity)
-MORTAR_CLASSES = ("mortar", "agg_mortar", "rap_mortar")
+from dem2d.params import MORTAR_BEARING_CLASSES as MORTAR_CLASSES  # noqa: E402
 BURGERS_K = ("Kmn", "Kkn", "Kms", "Kks")
 BURGERS_C = ("Cmn", "Ckn", "Cms", "Cks")
 STRENGTHS = ("tensile_strength_Pa", "shear_strength_Pa")

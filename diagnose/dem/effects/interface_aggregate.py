@@ -1,6 +1,8 @@
 """``interface:aggregate`` — the bonds between virgin aggregate and mortar get their own strength factor."""
 from __future__ import annotations
 
+from asphalt_dem import phases
+
 from . import register
 from ._interface import Interface, strength_param
 
@@ -9,7 +11,7 @@ from ._interface import Interface, strength_param
 class InterfaceAggregate(Interface):
     name = "interface:aggregate"
     CLASS = "agg_mortar"
-    PHASE = 2
+    PHASE = phases.AGGREGATE
     PHASE_NAME = "virgin aggregate"
     meaning = ("the virgin aggregate–mortar bonds have their own strength: dusty or stripped aggregate, "
                "or an adhesion different from the mortar's cohesion")

@@ -1,6 +1,8 @@
 """``interface:rap`` — the bonds between RAP and mortar (RAP's aged binder film) get their own strength factor."""
 from __future__ import annotations
 
+from asphalt_dem import phases
+
 from . import register
 from ._interface import Interface, strength_param
 
@@ -9,7 +11,7 @@ from ._interface import Interface, strength_param
 class InterfaceRap(Interface):
     name = "interface:rap"
     CLASS = "rap_mortar"
-    PHASE = 3
+    PHASE = phases.RAP
     PHASE_NAME = "RAP"
     meaning = ("the RAP–mortar bonds (RAP's aged binder film) have their own strength: weak or strong blending "
                "of the aged and virgin binders")
