@@ -1,6 +1,7 @@
 """The ``asphalt-dem`` command: one subcommand per module, imported only when chosen.
 
-Each subcommand module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``.
+Each subcommand module defines ``add_arguments(parser)`` and ``run(args) -> int``; its one-line help is in
+:data:`COMMANDS` (so the top-level help imports no subcommand).
 :func:`main` takes an argument list so tests call it in-process. Bad input (an
 :class:`~asphalt_dem.errors.InputError`) prints one line and exits 2; an unexpected error prints one
 line and exits 1 unless ``--debug`` asks for the traceback.

@@ -10,8 +10,6 @@ from __future__ import annotations
 import json
 import sys
 
-HELP = "print a named parameter set (dem2d or dem3d preset), resolved, as a valid --params JSON"
-
 
 def _registries():
     from dem2d import params as p2

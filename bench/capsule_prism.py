@@ -16,12 +16,15 @@ factor (``--factors``, one per rejuvenator ratio; default 0.58 and 0.21 = 1 − 
 mixture reductions, i.e. a mastic softened by exactly the mixture reduction the paper reports). So
 Case 1 here answers "how much of a mastic softening reaches the mixture", and Case 2 is the
 paper's claim that 0.30 wt % hardly shows, whatever the softening. A benchmark, not a test: the
-full size takes tens of minutes on the shared 2-core machine (the JSON has wall_s per run).
+full size takes tens of minutes (the JSON has wall_s per run, the core count and the load average).
+``--resume`` reuses the runs finished by an interrupted invocation with the same settings (the checkpoint
+``OUT.json.partial.json``, :mod:`dem3d.checkpoint`).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -32,6 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from asphalt_dem.fileio import write_json  # noqa: E402
 from dem3d import dynmod  # noqa: E402
+from dem3d.checkpoint import Checkpoint  # noqa: E402
 from dem3d.presets import resolve  # noqa: E402
 
 #: the project's example tensile mastic (docs/dem3d.md `pd.json`): NOT the paper's (not printed)
@@ -52,7 +56,7 @@ def main(argv=None):
     ap.add_argument("--mastic", default=None, help="mastic JSON (tensile GK/Burgers), default the example")
     ap.add_argument("--only", default=None, help="comma list of run names to do (default all)")
     ap.add_argument("--resume", action="store_true",
-                    help="keep the runs already in --json (a partial file of an interrupted run, same settings)")
+                    help="keep the runs finished by an interrupted run with the same settings (OUT.json.partial.json)")
     a = ap.parse_args(argv)
     freqs = [float(x) for x in a.frequencies_hz.split(",")]
     fac = dict(zip(("AM-2.5", "AM-10"), (float(x) for x in a.factors.split(","))))
@@ -66,9 +70,10 @@ def main(argv=None):
         runs[f"case1 {k}"] = (p, {"modified_fraction": "all"})
         runs[f"case2 {k}"] = (p, {"modified_fraction": 0.0030})
     only = set(a.only.split(",")) if a.only else None
-    res = {}
-    if a.resume and Path(a.json).exists():
-        res = json.loads(Path(a.json).read_text()).get("runs", {})
+    config = {"runs": {k: [p, kw] for k, (p, kw) in runs.items()}, "frequencies_Hz": freqs, "cycles": a.cycles}
+    cp = Checkpoint(f"{a.json}.partial.json", config, resume=a.resume, light=("strain", "stress"))
+    res = dict(cp.done)
+    if res:
         print(f"resumed: {', '.join(res)}", flush=True)
     for name, (p, kw) in runs.items():
         if (only and name not in only and name != "AM-0") or name in res:
@@ -81,7 +86,7 @@ def main(argv=None):
                        for q in out["points"])
         print(f"{name:12s} {out['n_particles']} el. {out['n_aggregates']} agg. {out['n_modified_elements']} mod. "
               f"({out['n_modified_contacts']} contacts)  {pts}  [{out['wall_s']:.0f} s]", flush=True)
-        write_json(a.json, {"partial": True, "runs": res})
+        cp.add(name, out)
     ref = res["AM-0"]
     E0 = np.array([q["E_star_MPa"] for q in ref["points"]])
     phi0 = np.array([q["phase_deg"] for q in ref["points"]])
@@ -105,8 +110,10 @@ def main(argv=None):
     doc = {"paper": PAPER, "frequencies_Hz": freqs, "factors": fac, "mastic": mastic,
            "mastic_is": "given" if a.mastic else "the project's example tensile mastic (the paper's are not printed)",
            "summary": summary, "runs": {k: {kk: vv for kk, vv in v.items()} for k, v in res.items()},
-           "machine": "shared 2-core machine (other developers' jobs running): wall times are indicative"}
+           "machine": {"cpu_count": os.cpu_count(), "load_average_1min_at_end": os.getloadavg()[0],
+                       "note": "wall times are indicative where other jobs share the cores"}}
     write_json(a.json, doc)
+    cp.remove()
     return 0
 
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-HELP = "indirect tensile test of a disk specimen in the bonded 2D DEM"
-
 
 def add_arguments(p):
     from . import params as prm

@@ -53,4 +53,5 @@ def measured_sweep(path, test):
     key = "G_star_Pa" if test == "dsr" else "E_star_MPa"
     return {"frequency_Hz": np.asarray(s.frequency_Hz), key: np.asarray(s.modulus_Pa) * scale,
             "phase_deg": np.asarray(s.phase_deg), "temperature_C": np.asarray(s.temperature_C, float),
-            "path": str(path)}
+            "specimen": np.asarray(s.specimen).astype(str),
+            **{f"condition:{c}": np.asarray(v, float) for c, v in s.conditions.items()}, "path": str(path)}

@@ -36,7 +36,9 @@ from . import specimen as sp
 from .contacts.gk import GeneralizedKelvin
 from .contacts.linear import Linear
 from .engine import Model3D
-from .fit import fit_sinusoid, peak_ratio, time_lag_phase
+from .checkpoint import Checkpoint, point_key
+from .oscillation import check_frequencies, oscillate
+from .sinusoid import peak_ratio, time_lag_phase
 
 #: default coarse-aggregate gradation (sieve mm → % passing), an AC 14-like curve
 GRADATION = {2.0: 30.0, 4.0: 42.0, 8.0: 62.0, 11.2: 80.0, 14.0: 95.0, 16.0: 100.0}
@@ -79,13 +81,13 @@ def _merge_identical(g):
     return g
 
 
-def place_aggregates(lx, ly, lz, gradation=None, volume_fraction=0.45, dmin=2.0e-3, seed=0,
-                     max_tries=200000):
+def place_aggregates(lx, ly, lz, gradation=None, volume_fraction=0.45, dmin=2.0e-3, seed=0, tries=2000):
     """Aggregate spheres (centres, radii, m) from the part of a gradation above ``dmin``.
 
     The mass in each sieve interval gives the number of spheres of the interval's mean size needed
     for ``volume_fraction`` of the prism; spheres go in largest first by random sequential addition
-    without overlap (and inside the prism). Returns (centres, radii, achieved fraction)."""
+    without overlap (and inside the prism), each given up after ``tries`` random positions. Returns
+    (centres, radii, achieved fraction)."""
     grad = dict(sorted((gradation or GRADATION).items()))
     sizes = np.array(list(grad)) * 1e-3
     passing = np.array(list(grad.values()))
@@ -103,7 +105,7 @@ def place_aggregates(lx, ly, lz, gradation=None, volume_fraction=0.45, dmin=2.0e
         n = int(round(f * V / (np.pi / 6 * d ** 3)))
         radii += [d / 2] * n
     seeds = rng.integers(0, 2 ** 31 - 1)
-    cen, rad = _rsa(np.asarray(radii, float), lx, ly, lz, int(seeds), 2000)
+    cen, rad = _rsa(np.asarray(radii, float), lx, ly, lz, int(seeds), int(tries))
     cen = np.asarray(cen).reshape(-1, 3)
     rad = np.asarray(rad)
     return cen, rad, float((4 / 3 * np.pi * rad ** 3).sum() / (lx * ly * lz))
@@ -193,7 +195,13 @@ def pick_modified(spec, fraction=0.0, wt_pct=None, seed=0, rho_mastic=MASTIC_DEN
     """Boolean mask of modified mastic elements, as the capsule study counts them: ``fraction`` of the
     MIXTURE's mass (Case 2: 0.0030 = "0.30 wt % (by weight of asphalt mixture)"), or ``wt_pct`` the
     same in per cent, or ``n_elements`` elements; ``fraction`` ``"all"`` (or 1) is Case 1, every mastic
-    element. Elements drawn at random among the free mastic elements (deterministic for a seed)."""
+    element (a number may come as text, as the command line gives it). Elements drawn at random among the
+    free mastic elements (deterministic for a seed)."""
+    if isinstance(fraction, str):
+        try:
+            fraction = float(fraction)
+        except ValueError:
+            pass  # 'all', or the clear error below
     mastic = np.flatnonzero((spec.phase == sp.BITUMEN) & (spec.group == 0))
     share = mastic_mass_share(spec, rho_mastic, rho_agg)
     m_el = rho_mastic / (rho_mastic * len(mastic) + rho_agg * int(((spec.phase == sp.AGGREGATE)
@@ -284,55 +292,72 @@ class VirtualDynMod:
         self.steps_total = 0
 
     def frequency(self, f):
+        """One frequency (the shared oscillation of :mod:`dem3d.oscillation`, axial): |E*| = σ0/ε0 from the
+        combined axial force."""
         m, L = self.model, self.L
         omega = 2 * np.pi * f
         E_est = abs(E_star(self.gk_mod if self.modified.all() else self.gk, omega))
-        rho = E_est * (np.pi * self.omega_ratio / (L * omega)) ** 2
-        # local density scaling (as in the DSR): elements whose contacts are stiffer than a mastic
-        # element's get proportionally more mass; the mean density stays ρ
+        # local density scaling (as in the DSR) against a mastic element's contact stiffness
         ksum = m.stiffness_sum()
         free = m.group == 0
         mastic_free = free & (self.spec.phase == sp.BITUMEN)
         kb = np.median(ksum[mastic_free]) if mastic_free.any() else np.median(ksum[free])
-        w = np.maximum(1.0, ksum / kb)
-        m.set_density(rho / w[free].mean() * w)
-        period = 2 * np.pi / omega
-        per = m.set_dt_per_period(period, self.safety)
-        dt = m.dt
-        m.reset_state()
-        u0 = self.strain * L
-        n = per * self.n_cycles
-        t = np.arange(n + 1) * dt
-        wave = u0 * np.sin(omega * t)
-        m.vel[:, 2] = u0 * omega * m.pos[:, 2] / L
-        m.vel[m.group == 1] = 0.0
-        top, bot = m.run(wave, 1)
-        self.steps_total += n
-        tt = t[:-1]
-        F = (-top + 2.0 * bot) / 3.0
-        sel = tt >= period * (self.n_cycles - 2)
-        amp, ph = fit_sinusoid(tt[sel], F[sel], omega)
-        E = amp / self.A / self.strain
+        o = oscillate(m, omega, self.strain * L, modulus=E_est, length=L, omega_ratio=self.omega_ratio,
+                      n_cycles=self.n_cycles, safety=self.safety, axis=1, start=self._start_stretching, kb=kb)
+        self.steps_total += o["steps"]
+        tt, F, wave = o["t"], o["load"], o["drive"]
         Ea = E_star(self.gk, omega)
-        return dict(frequency_Hz=f, E=E, phi=float(np.degrees(ph)), density=rho, dt=dt, steps=n,
-                    density_weight_mean=float(w[free].mean()),
-                    E_peak=peak_ratio(tt, F, wave[:-1], omega) * L / self.A,
-                    phi_lag=float(np.degrees(time_lag_phase(tt, F, wave[:-1], omega))),
+        return dict(frequency_Hz=f, E=o["amplitude"] / self.A / self.strain, phi=float(np.degrees(o["phase"])),
+                    density=o["density"], dt=o["dt"], steps=o["steps"],
+                    density_weight_mean=float(o["weights"][free].mean()),
+                    E_peak=peak_ratio(tt, F, wave, omega) * L / self.A,
+                    phi_lag=float(np.degrees(time_lag_phase(tt, F, wave, omega))),
                     mastic_E=abs(Ea), mastic_phi=float(np.degrees(np.angle(Ea))),
-                    strain=wave[:-1] / L, stress=F / self.A, n_cycles=self.n_cycles)
+                    strain=wave / L, stress=F / self.A, n_cycles=self.n_cycles)
+
+    def _start_stretching(self, m, rate):
+        """The drive's quasi-static start field: axial velocity growing linearly to ``rate`` at the top."""
+        m.vel[:, 2] = rate * m.pos[:, 2] / self.L
+        m.vel[m.group == 1] = 0.0
+
+
+def geometry(params, size_mm=None, element_mm=None, where="--params"):
+    """The prism (x, y, z in m; loaded along z) and the element size (m): the command line's (``size_mm`` as
+    "x,y,z" text or numbers), else P.json's (a preset's) ``size_mm`` / ``element_mm``, else 50,50,80 and 4 mm;
+    the element at most a third of the smallest side."""
+    if size_mm is None:
+        size_mm = params.get("size_mm", (50, 50, 80))
+    parts = str(size_mm).split(",") if isinstance(size_mm, str) else size_mm
+    try:
+        size = tuple(float(x) * 1e-3 for x in parts)
+        assert len(size) == 3 and min(size) > 0
+    except (TypeError, ValueError, AssertionError):
+        raise InputError(f"cannot read prism size {size_mm!r}", field="--size-mm",
+                         fix="give x,y,z in mm, e.g. 50,50,80") from None
+    if element_mm is None:
+        try:
+            element_mm = float(params.get("element_mm", 4.0))
+        except (TypeError, ValueError):
+            raise InputError(f"element_mm={params.get('element_mm')!r} is not a number", path=where,
+                             field="element_mm", fix="e.g. 4") from None
+    if element_mm <= 0 or element_mm * 1e-3 > min(size) / 3:
+        raise InputError(f"element {element_mm} mm must be positive and at most a third of the "
+                         "smallest prism side", field="--element-mm", fix="e.g. 4 (default) or 2.5")
+    return size, element_mm * 1e-3
 
 
 def run(params, frequencies=(1.0, 2.0, 5.0, 10.0), size=None, element=None,
         aggregate_fraction=None, modified_fraction=0.0, modified_wt_pct=None, modified_factor=0.4,
         strain=None, omega_ratio=0.2, n_cycles=3, seed=0, E_agg=None, gradation=None,
-        keep_series=False, threads=None, modified_elements=None):
+        keep_series=False, threads=None, modified_elements=None, checkpoint=None, resume=False):
     """The contract's dynmod JSON from macroscopic mastic parameters (E-domain, SI).
 
     Geometry and conversion not given here come from ``params`` (a preset's ``size_mm``,
     ``element_mm``, ``aggregate_fraction``, ``gradation_mm``, ``contact_delta``, ``shear_ratio_mastic``,
     ``aggregate_E_Pa``, ``shear_ratio_aggregate``, ``mastic_density_kg_m3``, ``aggregate_density_kg_m3``,
-    ``strain``), else the defaults. ``modified_fraction``: mass fraction of the MIXTURE, or "all"."""
-    from .dsr import check_frequencies
+    ``strain``), else the defaults. ``modified_fraction``: mass fraction of the MIXTURE, or "all".
+    ``checkpoint``: a file (:mod:`dem3d.checkpoint`) each finished frequency is written to; ``resume`` reuses
+    the frequencies of one made with the same settings."""
     from .presets import expand
 
     t0 = time.perf_counter()
@@ -397,7 +422,20 @@ def run(params, frequencies=(1.0, 2.0, 5.0, 10.0), size=None, element=None,
     share = mastic_mass_share(spec, rho_m, rho_a)
     n_mod_free = int((modified & free).sum())
     touched = modified[spec.ci] | modified[spec.cj]
-    runs = [test.frequency(float(f)) for f in freqs]
+    config = dict(params=params, size=size, element=element, aggregate_fraction=aggregate_fraction,
+                  modified_fraction=modified_fraction, modified_wt_pct=modified_wt_pct, modified_factor=modified_factor,
+                  strain=strain, omega_ratio=omega_ratio, n_cycles=n_cycles, seed=seed, E_agg=E_agg,
+                  gradation=gradation, modified_elements=modified_elements)
+    cp = Checkpoint(checkpoint, config, resume=resume, light=("strain", "stress"))
+    runs = []
+    for f in freqs:
+        key = point_key(f)
+        if key in cp:  # a resumed frequency (no time series)
+            runs.append(cp.get(key))
+            continue
+        r = test.frequency(float(f))
+        runs.append(r)
+        cp.add(key, r)
     out = {
         "points": [{"frequency_Hz": r["frequency_Hz"], "E_star_MPa": r["E"] / 1e6, "phase_deg": r["phi"],
                     "E_star_peak_ratio_MPa": r["E_peak"] / 1e6, "phase_time_lag_deg": r["phi_lag"]}

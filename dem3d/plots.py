@@ -127,3 +127,41 @@ def plot_mscr(t, gamma, gamma_ref, path):
     ax.legend()
     ax.grid(alpha=0.3)
     save_figure(fig, path)
+
+
+def dsr_pictures(out, test, runs, path, measured=None, T_cmp=None):
+    """The dsr picture set: the sweep at ``path`` (needs ``out["analytic_curve"]``), ``_specimen``,
+    ``_forces`` and ``_loops`` PNGs beside it. ``runs``: the sweep's series (``keep_series``)."""
+    from pathlib import Path
+
+    from .dsr import loops
+
+    base = Path(path)
+    law = out["scaling"]["contact_law"].split(" ")[0]
+    model = f"kelvin:{test.mastic.n_kelvin}" if test.mastic.extra_kelvin else (
+        "Burgers + network" if test.mastic.network_G_Pa else "Burgers")
+    what = f" and measured at {T_cmp:g} °C" if measured is not None and T_cmp is not None else (
+        " and measured" if measured is not None else "")
+    plot_sweep(out, base, measured, title=f"virtual DSR ({out['n_particles']} spheres, {law} contacts) "
+               f"vs macroscopic {model}{what}")
+    stem = base.with_suffix("")
+    plot_specimen(test.spec, f"{stem}_specimen.png")
+    plot_force_network(test.model, test.spec, f"{stem}_forces.png", axis=1,
+                       title="contact forces, vertical mid slice (y = 0), end of the last frequency")
+    plot_loops(loops(runs, test), f"{stem}_loops.png")
+
+
+def dynmod_pictures(out, test, runs, path, measured=None):
+    """The dynmod picture set: |E*|, φ at ``path``, ``_specimen``, ``_forces`` and ``_loops`` PNGs beside it."""
+    from pathlib import Path
+
+    base = Path(path)
+    stem = base.with_suffix("")
+    plot_sweep(out, base, measured, modulus="E_star_MPa", label="|E*| (MPa)",
+               title=f"virtual dynamic modulus, prism of {out['n_particles']} elements")
+    plot_specimen(test.spec, f"{stem}_specimen.png",
+                  title=f"mixture prism: {out['n_aggregates']} aggregates, {out['n_mastic_elements']} mastic elements")
+    plot_force_network(test.model, test.spec, f"{stem}_forces.png", axis=1,
+                       title="contact-force network, mid xz slice, end of the last frequency")
+    plot_loops([r for r in runs if "strain" in r], f"{stem}_loops.png", xlabel="axial strain ε (–)",
+               ylabel="axial stress σ (Pa)")

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import sys
 
-HELP = "find which physical effect a model is missing, add it, show the error fall"
-
 
 def add_arguments(p):
     p.add_argument("data", nargs="+", metavar="DATA.csv",

@@ -3,8 +3,8 @@
 Error measures (contract): ``G_star_pct`` = mean |model − measured| / measured × 100 (|E*| for dynmod),
 ``phase_deg`` = mean |model − measured phase|.
 
-* :func:`noise_floor` — the replicate noise floor: points measured at the same temperature, frequency and
-  conditions on different specimens are a replicate group; the scatter of each point about its group mean,
+* :func:`noise_floor` — the replicate noise floor (the rule: :mod:`asphalt_dem.replicates`): points measured
+  at the same temperature, frequency and conditions on different specimens are a replicate group; the scatter of each point about its group mean,
   corrected by sqrt(n/(n−1)) for the mean estimated from the same n points, estimates the error that a
   *perfect* model would show. It is given overall and per frequency band.
 * :func:`reduced_log_frequency` and :func:`bands` — low / middle / high band by reduced frequency
@@ -19,6 +19,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from asphalt_dem import replicates
 
 BANDS = ("low", "middle", "high")
 #: a group's mean signed residual is "significant" when its t value against the floor exceeds this …
@@ -43,25 +45,16 @@ def signed_residuals(sweep, model):
 
 
 def _round_sig(x, sig=2):
+    """A condition value to 2 significant figures: the row label of the residual table (not a grouping)."""
     if not np.isfinite(x) or x == 0:
         return x
     return round(x, sig - 1 - int(math.floor(math.log10(abs(x)))))
 
 
 def replicate_groups(sweep, exclude=()):
-    """Group labels: points at the same temperature, frequency and conditions (2 significant figures).
-
-    Returns an int array (group id per point). Only groups holding at least two different specimens
-    are replicate groups; :func:`noise_floor` ignores the others.
-    """
-    keys = []
-    conds = [c for c in sweep.conditions if c not in exclude]
-    for k in range(sweep.n):
-        key = (round(float(sweep.temperature_C[k]), 1), round(math.log10(sweep.frequency_Hz[k]), 2),
-               *(_round_sig(float(sweep.conditions[c][k])) for c in conds))
-        keys.append(key)
-    index = {}
-    return np.array([index.setdefault(key, len(index)) for key in keys], dtype=int)
+    """Group id per point: the project's one replicate-grouping rule (:mod:`asphalt_dem.replicates`).
+    Only groups holding at least two different specimens are replicate groups."""
+    return replicates.sweep_groups(sweep, exclude)
 
 
 @dataclass
@@ -88,30 +81,14 @@ class NoiseFloor:
                 "n_replicate_points": self.n_points, "by_band": self.by_band}
 
 
-def _floor_stats(dg, dp):
-    if dg.size == 0:
-        return None
-    return {"G_star_pct": float(np.mean(np.abs(dg))), "phase_deg": float(np.mean(np.abs(dp))),
-            "G_sd_pct": float(np.sqrt(np.mean(dg ** 2))), "phase_sd_deg": float(np.sqrt(np.mean(dp ** 2))),
-            "n_points": int(dg.size)}
+_floor_stats = replicates.stats
 
 
 def replicate_deviations(sweep):
     """Per point: deviation from its replicate-group mean (modulus %, phase °), corrected by sqrt(n/(n−1));
-    NaN for points without replicates."""
-    gid = replicate_groups(sweep)
-    lg = 100.0 * np.log(sweep.modulus_Pa)
-    dg = np.full(sweep.n, np.nan)
-    dp = np.full(sweep.n, np.nan)
-    for g in np.unique(gid):
-        idx = np.flatnonzero(gid == g)
-        if len(set(sweep.specimen[idx])) < 2:
-            continue
-        n = idx.size
-        c = math.sqrt(n / (n - 1.0))
-        dg[idx] = (lg[idx] - lg[idx].mean()) * c
-        dp[idx] = (sweep.phase_deg[idx] - sweep.phase_deg[idx].mean()) * c
-    return dg, dp, gid
+    NaN for points without replicates (:func:`asphalt_dem.replicates.deviations`)."""
+    return replicates.deviations(sweep.temperature_C, sweep.frequency_Hz, sweep.modulus_Pa, sweep.phase_deg,
+                                 sweep.specimen, sweep.conditions)
 
 
 def noise_floor(sweep, band=None):
@@ -150,10 +127,11 @@ def reduced_log_frequency(sweep, fit=None):
         tref = p.get("tref_C", p.get("Tref_C"))
     if c1 is None or c2 is None or tref is None:
         return logf
-    dt = sweep.temperature_C - tref
-    den = c2 + dt
+    from rheology.tts import wlf
+
+    den = c2 + sweep.temperature_C - tref
     with np.errstate(divide="ignore", invalid="ignore"):
-        log_at = np.where(np.abs(den) > 1e-9, -c1 * dt / den, 0.0)
+        log_at = np.where(np.abs(den) > 1e-9, wlf(sweep.temperature_C, tref, c1, c2), 0.0)
     return logf + log_at
 
 

@@ -9,8 +9,6 @@ from pathlib import Path
 
 from asphalt_dem.errors import InputError
 
-HELP = "cross-section image -> disk specimen (.npz) for the 2D DEM"
-
 
 def add_arguments(p):
     p.add_argument("image", metavar="IMAGE", help="photo (PNG/JPEG/TIFF, 8/16-bit, grey or colour) or, "

@@ -14,7 +14,6 @@ import numpy as np
 
 from asphalt_dem.errors import InputError
 
-HELP = "synthetic asphalt cross-section image with its exact label image"
 
 _IMAGE_EXT = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
 

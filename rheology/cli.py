@@ -15,8 +15,6 @@ from asphalt_dem.errors import InputError
 from asphalt_dem.fileio import write_json
 from asphalt_dem.measurements import load
 
-HELP = "fit a linear-viscoelastic model to DSR / dynamic-modulus data"
-
 
 def add_arguments(p):
     from . import effects, models
@@ -39,7 +37,7 @@ def add_arguments(p):
 
 
 def run(args):
-    from . import fit, kk_check
+    from . import fit, kk_check, replicate_scatter
 
     meas = load(args.data)
     sweep = meas.sweep
@@ -61,6 +59,7 @@ def run(args):
     out["data"] = [str(p) for p in args.data]
     out["test"] = sweep.test
     out["kk_check"] = kk_check(sweep).to_json()
+    out["noise"] = replicate_scatter(sweep)  # the replicate floor (asphalt_dem.replicates), as diagnose and dsr
     if sweep.test == "dynmod":
         out["error"]["E_star_pct"] = out["error"]["G_star_pct"]
     write_json(args.json, out)

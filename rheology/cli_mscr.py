@@ -11,8 +11,6 @@ from asphalt_dem.errors import InputError
 from asphalt_dem.fileio import write_json
 from asphalt_dem.measurements import load
 
-HELP = "predict MSCR (ASTM D7405) from a fitted model; compare with measurements"
-
 
 def add_arguments(p):
     p.add_argument("data", nargs="+", help="frequency-sweep CSV file(s) (a file with test=mscr rows is used as measured)")

@@ -184,11 +184,6 @@ def shear_to_tensile(params_G, poisson=0.5):
     return {k: 2.0 * (1.0 + poisson) * v for k, v in p.items()}
 
 
-def elastic_filler_contact(E_Pa, d_m, lattice="sc", mode="normal", alpha=1.0):
-    """Filler–filler elastic spring (Lin et al. Eq. 6.2: k = E·A/L), N/m."""
-    return _positive("E_Pa", E_Pa) * sphere_length_factor(d_m, lattice, mode, alpha)
-
-
 def bitumen_filler_contact(burgers_contact, k_filler):  # (also a gk dict: lists K, C are doubled alike)
     """Bitumen–filler contact of two HALF-contacts in series (dem3d's ``bitumen_filler_rule:
     "series"``, a named extension; Lin et al.'s Eq. 6.3 as written is

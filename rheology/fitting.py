@@ -372,17 +372,10 @@ def _fit(sweep, model, objective, tref_C, seed, init, n_starts, max_nfev, tol, f
                      dict(fixed))
 
 
-def replicate_scatter(sweep, decimals=4):
-    """Replicate scatter of a sweep: mean absolute deviation of replicates from their mean at equal
-    temperature and frequency, |G*| in % of the mean and phase in degrees (None without replicates)."""
-    key = np.stack([np.round(sweep.temperature_C, 3), np.round(np.log10(sweep.frequency_Hz), decimals)], axis=1)
-    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    inv = inv.ravel()
-    rep = cnt[inv] > 1
-    if not rep.any():
-        return None
-    mean_m = np.bincount(inv, sweep.modulus_Pa) / cnt
-    mean_p = np.bincount(inv, sweep.phase_deg) / cnt
-    dm = np.abs(sweep.modulus_Pa - mean_m[inv]) / mean_m[inv] * 100.0
-    dp = np.abs(sweep.phase_deg - mean_p[inv])
-    return {"G_star_pct": float(dm[rep].mean()), "phase_deg": float(dp[rep].mean()), "n_points": int(rep.sum())}
+def replicate_scatter(sweep):
+    """The replicate noise floor of a sweep (:func:`asphalt_dem.replicates.sweep_noise`, the rule diagnose and
+    dsr use too): ``G_star_pct``/``phase_deg`` mean absolute, ``*_sd`` standard deviations, ``n_points``,
+    ``n_groups``; None without replicates."""
+    from asphalt_dem.replicates import sweep_noise
+
+    return sweep_noise(sweep)

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import nnls
 
+from asphalt_dem.replicates import frequency_groups
+
 
 @dataclass
 class KKResult:
@@ -62,10 +64,10 @@ def free_spectrum_fit(omega, G, per_decade=8, margin=2.0):
 
 def booij_thoone(omega, mod, phase):
     """Mean |δ − 90°·dlog|G*|/dlogω| of an isotherm (replicates averaged), degrees."""
-    lw = np.round(np.log10(omega), 6)
-    u, inv = np.unique(lw, return_inverse=True)
-    if len(u) < 3:
+    inv = frequency_groups(omega)  # replicates: asphalt_dem.replicates' frequency rule
+    if inv.max() < 2:
         return float("nan")
+    u = np.bincount(inv, np.log10(omega)) / np.bincount(inv)
     lg = np.bincount(inv, np.log10(mod)) / np.bincount(inv)
     ph = np.bincount(inv, phase) / np.bincount(inv)
     slope = np.gradient(lg, u)
@@ -121,7 +123,7 @@ def kk_check(sweep, tol_pct=5.0, tol_deg=1.5, tts_tol_deg=1.0):
         m = np.flatnonzero((sweep.temperature_C == T) & (sweep.specimen == spec))
         w = sweep.omega[m]
         G = sweep.complex_modulus[m]
-        if len(np.unique(np.round(np.log10(w), 6))) < 3:
+        if frequency_groups(w).max() < 2:
             per.append({"temperature_C": float(T), "specimen": str(spec), "n": int(len(m)), "checked": False,
                         "reason": "fewer than 3 frequencies"})
             continue

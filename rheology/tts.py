@@ -11,18 +11,32 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import least_squares
 
-from .effects.tts import arrhenius, wlf
+from asphalt_dem.replicates import frequency_groups
 
+#: gas constant (J/(mol·K))
+R = 8.314462618
+
+
+def wlf(T, Tref, C1, C2):
+    """log10 a_T of the WLF law (Williams, Landel & Ferry 1955): −C1 (T − Tref)/(C2 + T − Tref); the one
+    WLF of the project (the ``tts`` effect, dsr's temperature sweep and diagnose's reduced frequency use it)."""
+    dT = np.asarray(T, float) - Tref
+    return -C1 * dT / (C2 + dT)
+
+
+def arrhenius(T, Tref, Ea):
+    """log10 a_T of the Arrhenius law: Ea/(R ln 10)·(1/T − 1/Tref), T in °C here, kelvin inside."""
+    return Ea / (R * np.log(10.0)) * (1.0 / (np.asarray(T, float) + 273.15) - 1.0 / (Tref + 273.15))
 
 def isotherms(sweep):
     """{T: (log10 ω sorted, log10 |G*|, phase_deg)} with replicates averaged at equal frequency."""
     out = {}
     for T in np.unique(sweep.temperature_C):
         m = sweep.temperature_C == T
-        lw = np.round(np.log10(sweep.omega[m]), 6)
+        inv = frequency_groups(sweep.omega[m])  # replicates: asphalt_dem.replicates' frequency rule
         lg = np.log10(sweep.modulus_Pa[m])
         ph = sweep.phase_deg[m]
-        u, inv = np.unique(lw, return_inverse=True)
+        u = np.bincount(inv, np.log10(sweep.omega[m])) / np.bincount(inv)
         g = np.bincount(inv, lg) / np.bincount(inv)
         p = np.bincount(inv, ph) / np.bincount(inv)
         out[float(T)] = (u, g, p)
@@ -65,7 +79,7 @@ def fit_law(law, T, la, tref, params):
     T, la = np.asarray(T, float), np.asarray(la, float)
     if law == "arrhenius":
         x = 1.0 / (T + 273.15) - 1.0 / (tref + 273.15)
-        ea = float(np.sum(x * la) / max(np.sum(x * x), 1e-30)) * 8.314462618 * np.log(10.0)
+        ea = float(np.sum(x * la) / max(np.sum(x * x), 1e-30)) * R * np.log(10.0)
         p = params[0]
         return {p.name: float(np.clip(ea, p.lo * 1.01, p.hi * 0.99))}
     p1, p2 = params

@@ -25,6 +25,7 @@ sys.path.insert(0, str(ROOT))
 import rheology  # noqa: E402
 from asphalt_dem.fileio import save_figure, write_json  # noqa: E402
 from asphalt_dem.measurements import load  # noqa: E402
+from asphalt_dem.replicates import sweep_noise  # noqa: E402
 from asphalt_dem.paths import fhwa_dir  # noqa: E402
 from dem3d import dsr  # noqa: E402
 from dem3d._cli_common import measured_sweep  # noqa: E402
@@ -33,19 +34,10 @@ MODELS = ("burgers", "kelvin:4")
 
 
 def replicate_scatter(sw):
-    """Mean |G*_replicate / G*_mean − 1| (%) and |δ_rep − δ_mean| (°) over the frequencies measured twice or more."""
-    o = np.argsort(sw.frequency_Hz)
-    grp = dsr.frequency_groups(sw.frequency_Hz[o])  # the grouping measured_curve averages over
-    eG, ed = [], []
-    for k in np.unique(grp):
-        m = o[grp == k]
-        if m.size < 2:
-            continue
-        G, d = sw.modulus_Pa[m], sw.phase_deg[m]
-        Gm = np.exp(np.log(G).mean())  # geometric mean, as measured_curve
-        eG += list(np.abs(G / Gm - 1) * 100)
-        ed += list(np.abs(d - d.mean()))
-    return (float(np.mean(eG)), float(np.mean(ed))) if eG else (None, None)
+    """The replicate noise floor (%, °) of a sweep: the rule fit, diagnose and dsr report
+    (:func:`asphalt_dem.replicates.sweep_noise`); (None, None) without replicates."""
+    s = sweep_noise(sw)
+    return (s["G_star_pct"], s["phase_deg"]) if s else (None, None)
 
 
 def main(argv=None):

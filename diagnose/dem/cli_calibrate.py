@@ -4,8 +4,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-HELP = "fit DEM factors (stiffness, strength, effect parameters) to measured ITT curves"
-
 
 def add_common(p):
     """Options shared with ``diagnose --dem``: specimens, start parameters, cluster, cache, progress."""

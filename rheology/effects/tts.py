@@ -10,18 +10,8 @@ isotherms (:func:`rheology.tts.model_free_shifts`) and a least-squares WLF/Arrhe
 import numpy as np
 
 from ..params import Param
+from ..tts import R, arrhenius, fit_law, wlf  # noqa: F401  (the shift laws live in rheology.tts)
 from . import Effect, register
-
-R = 8.314462618
-
-
-def wlf(T, Tref, C1, C2):
-    dT = np.asarray(T, float) - Tref
-    return -C1 * dT / (C2 + dT)
-
-
-def arrhenius(T, Tref, Ea):
-    return Ea / (R * np.log(10.0)) * (1.0 / (np.asarray(T, float) + 273.15) - 1.0 / (Tref + 273.15))
 
 
 def temp_name(T):
@@ -88,8 +78,6 @@ class TTS(Effect):
         return out
 
     def guess(self, w, G, ctx):
-        from ..tts import fit_law
-
         shifts = ctx.get("free_shifts")
         if shifts is None:
             return {}

@@ -8,7 +8,7 @@ from rheology import discrete
 from dem3d.contacts.burgers import Burgers
 from dem3d.contacts.gk import GeneralizedKelvin
 from dem3d.engine import Model3D
-from dem3d.fit import fit_sinusoid
+from dem3d.sinusoid import fit_sinusoid
 from asphalt_dem.errors import InputError
 
 BURG = {"Km": 2.0e4, "Cm": 4.0e4, "Kk": 1.0e3, "Ck": 5.0e3}

@@ -1,8 +1,8 @@
-"""The three sinusoid estimators of dem3d.fit on signals with a planted amplitude ratio and phase."""
+"""The three sinusoid estimators of dem3d.sinusoid on signals with a planted amplitude ratio and phase."""
 import numpy as np
 import pytest
 
-from dem3d.fit import fit_sinusoid, peak_ratio, time_lag_phase
+from dem3d.sinusoid import fit_sinusoid, peak_ratio, time_lag_phase
 
 W = 2 * np.pi * 0.7
 N = 160  # samples per cycle, about what the DSR runs use at 1 Hz
