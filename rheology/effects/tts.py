@@ -12,18 +12,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..params import Param
+from ..isotherms import R, arrhenius, fit_law, wlf  # noqa: F401  (the shift laws live in rheology.isotherms)
 from . import Effect, register
-
-R = 8.314462618
-
-
-def wlf(T, Tref, C1, C2):
-    dT = np.asarray(T, float) - Tref
-    return -C1 * dT / (C2 + dT)
-
-
-def arrhenius(T, Tref, Ea):
-    return Ea / (R * np.log(10.0)) * (1.0 / (np.asarray(T, float) + 273.15) - 1.0 / (Tref + 273.15))
 
 
 def temp_name(T):
