@@ -9,7 +9,6 @@ isotherms (:func:`rheology.isotherms.model_free_shifts`, given by the fit as ``c
 and a least-squares WLF/Arrhenius fit to them (:func:`fit_law`).
 """
 import numpy as np
-from scipy.optimize import least_squares
 
 from ..params import Param
 from ..isotherms import R, arrhenius, fit_law, wlf  # noqa: F401  (the shift laws live in rheology.isotherms)
@@ -18,32 +17,6 @@ from . import Effect, register
 
 def temp_name(T):
     return f"logaT_{T:g}C".replace("-", "m")
-
-
-def fit_law(law, T, la, tref, params):
-    """Initial constants of a shift law fitted to model-free shifts (dict of natural values)."""
-    T, la = np.asarray(T, float), np.asarray(la, float)
-    if law == "arrhenius":
-        x = 1.0 / (T + 273.15) - 1.0 / (tref + 273.15)
-        ea = float(np.sum(x * la) / max(np.sum(x * x), 1e-30)) * R * np.log(10.0)
-        p = params[0]
-        return {p.name: float(np.clip(ea, p.lo * 1.01, p.hi * 0.99))}
-    p1, p2 = params
-    best = None
-    for c2 in (50.0, 92.0, 150.0, 300.0):
-        c2 = max(c2, p2.lo + 5.0)
-        x0 = np.log([19.0, c2 - p2.lo + 1.0])
-
-        def res(x):
-            return wlf(T, tref, np.exp(x[0]), p2.lo + np.exp(x[1])) - la
-
-        r = least_squares(res, x0, method="lm")
-        if best is None or r.cost < best.cost:
-            best = r
-    c1, c2 = float(np.exp(best.x[0])), float(p2.lo + np.exp(best.x[1]))
-    c1 = float(np.clip(c1, p1.lo * 1.01, p1.hi * 0.99))
-    c2 = float(np.clip(c2, p2.lo + 0.5, p2.hi * 0.99))  # initial value only (the fit is not clipped)
-    return {p1.name: c1, p2.name: c2}
 
 
 @register
