@@ -159,7 +159,8 @@ def watershed_split(mask, h_px=H_PX, neck_ratio=NECK_RATIO, smooth_px=0.0):
 
 
 def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=NECK_RATIO,
-                    min_area_px=4, frag_px=30, method="auto", concavity=CONCAVITY, return_scores=False):
+                    min_area_px=4, frag_px=30, method="auto", concavity=CONCAVITY, return_scores=False,
+                    size_prior="auto"):
     """Separate touching aggregates of a phase label image into grains.
 
     Parameters
@@ -177,7 +178,11 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
     min_area_px : grains smaller than this many pixels are dropped (left as their phase, grain 0).
     frag_px : a watershed piece smaller than this many pixels that touches another grain of the same
         phase is merged into it (a fragment, not a grain); an isolated one stays a grain.
-    return_scores : also return the per-grain uncertainty (``over_seg``, ``under_seg``, 0..1).
+    return_scores : also return the per-grain uncertainty (``over_seg``, ``under_seg``, 0..1), the
+        ``size_prior_split`` flag per grain and the ``size_prior`` summary.
+    size_prior : ('concavity') split pieces that look merged by size-adaptive markers
+        (:func:`imaging._dense.size_prior_split`): True, False, or 'auto' (default: where the stones
+        cover at least :data:`imaging._dense.PRIOR_COVERAGE` of the specimen).
 
     Returns
     -------
@@ -185,19 +190,26 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
     grain_phase : int8 (n + 1,), the phase of each grain id (index 0 unused, = 0).
     scores : (with ``return_scores``) dict of arrays (n + 1,).
     """
+    from ._dense import PRIOR_COVERAGE
+
     agg = (labels == 2) | (labels == 3)
-    method = choose_method(method, float(agg.sum()) / max(int((labels > 0).sum()), 1))
+    coverage = float(agg.sum()) / max(int((labels > 0).sum()), 1)
+    method = choose_method(method, coverage)
+    if size_prior == "auto":
+        size_prior = coverage >= PRIOR_COVERAGE
     h = max(h_px, (h_mm / pixel_mm) if (pixel_mm and h_mm) else 0.0)
     grains = np.zeros(labels.shape, np.int32)
     phases = [0]
-    over, under = [0.0], [0.0]
+    over, under, prior = [0.0], [0.0], [False]
+    prior_info = {"used": bool(size_prior and method == "concavity"), "n_added_by_size_prior": 0,
+                  "typical_grain_px": {}}
     nxt = 0
     for ph in (2, 3):
         m = labels == ph
         if not m.any():
             continue
         if method == "concavity":
-            g, sc = split_mask(m, concavity=concavity, h_interior_px=h, frag_px=frag_px)
+            g, sc = split_mask(m, concavity=concavity, h_interior_px=h, frag_px=frag_px, size_prior=size_prior)
         else:
             g = watershed_split(m, h, neck_ratio)
             sc = None
@@ -206,6 +218,10 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
             continue
         o = sc["over_seg"] if sc else np.zeros(n + 1)
         u = sc["under_seg"] if sc else np.zeros(n + 1)
+        f = sc.get("size_prior_split", np.zeros(n + 1, bool)) if sc else np.zeros(n + 1, bool)
+        if sc and "size_prior" in sc:
+            prior_info["n_added_by_size_prior"] += sc["size_prior"]["n_added_by_size_prior"]
+            prior_info["typical_grain_px"][str(ph)] = sc["size_prior"]["typical_grain_px"]
         if min_area_px > 1:
             area = np.bincount(g.ravel(), minlength=n + 1)
             keep = area >= min_area_px
@@ -213,11 +229,12 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
             newid = np.zeros(n + 1, np.int32)
             newid[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
             g = newid[g]
-            o, u = np.r_[0.0, o[keep]], np.r_[0.0, u[keep]]
+            o, u, f = np.r_[0.0, o[keep]], np.r_[0.0, u[keep]], np.r_[False, f[keep]]
             n = int(keep.sum())
         if method == "neck":
             g, n = _merge_fragments(g, n, frag_px)
             o = np.zeros(n + 1)
+            f = np.zeros(n + 1, bool)
             if return_scores:  # the notch disk scaled to the grains, as split_mask does
                 d = cv2.distanceTransform(m.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
                 pk = ndi.maximum(d, g, np.arange(1, n + 1)) if n else np.zeros(0)
@@ -230,10 +247,12 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
         phases.extend([ph] * n)
         over.extend(o[1:n + 1].tolist())
         under.extend(u[1:n + 1].tolist())
+        prior.extend(np.asarray(f, bool)[1:n + 1].tolist())
         nxt += n
     if return_scores:
         return grains, np.asarray(phases, np.int8), {"over_seg": np.asarray(over), "under_seg": np.asarray(under),
-                                                     "method": method}
+                                                     "size_prior_split": np.asarray(prior, bool),
+                                                     "size_prior": prior_info, "method": method}
     return grains, np.asarray(phases, np.int8)
 
 
@@ -366,7 +385,7 @@ def _pairs(g):
 
 
 def split_by_tone(mask, image, *, h_px=H_PX, neck_ratio=NECK_RATIO, tone_z=5.0, frag_px=30, h_min_px=0.5,
-                  rule="concavity", concavity=CONCAVITY, scores=None):
+                  rule="concavity", concavity=CONCAVITY, scores=None, size_prior=False):
     """Split touching stones with the distance transform *and* their tones.
 
     The mask is first split at every saddle of the distance transform with a dynamic of at least
@@ -436,32 +455,14 @@ def split_by_tone(mask, image, *, h_px=H_PX, neck_ratio=NECK_RATIO, tone_z=5.0, 
         diff = np.maximum(diff, np.abs(m) / (sd / np.sqrt(np.maximum(npair, 1))))
     diff[npair < 3] = 0.0  # too short a boundary to judge: the distance-transform tests decide
     merge = broad & (diff < tone_z)
-    # union-find over the pairs to merge
-    parent = np.arange(n + 1)
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for i, j in zip(pa[merge], pb[merge]):
-        ri, rj = find(i), find(j)
-        if ri != rj:
-            parent[max(ri, rj)] = min(ri, rj)
-    root = np.array([find(i) for i in range(n + 1)])
-    keep = root == np.arange(n + 1)
-    keep[0] = False
-    newid = np.zeros(n + 1, np.int32)
-    newid[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
-    g2 = newid[root][g]
-    g3, m3 = _merge_fragments(g2, int(keep.sum()), frag_px)
+    lut0, m2 = _union_labels(g, n, pa, pb, merge)
+    g2 = lut0[g]
+    g3, m3 = _merge_fragments(g2, m2, frag_px)
     if scores is not None:  # per-grain uncertainty, as split_mask gives it
         over = np.zeros(m3 + 1)
-        m2 = int(keep.sum())
         lut = np.zeros(m2 + 1, np.int64)
         lut[g2.ravel()] = g3.ravel()  # grain before -> after the fragment merge (one value per grain)
-        lut = lut[newid[root]]
+        lut = lut[lut0]
         kept = ~merge & (lut[pa] != lut[pb])
         if rule == "neck":  # closeness of a kept saddle to the merge line
             close = np.clip(1.0 - (neck_ratio - saddle / np.maximum(low, 1e-6)) / 0.1, 0, 1)
@@ -476,6 +477,12 @@ def split_by_tone(mask, image, *, h_px=H_PX, neck_ratio=NECK_RATIO, tone_z=5.0, 
                 np.maximum.at(over, arr, close[kept])
         scores["over_seg"] = over
         scores["under_seg"] = under_seg_scores(g3, m3, mask, rho)
+        if rule == "concavity" and size_prior:
+            g3, m3, sc = _apply_size_prior(g3, m3, mask, scores, rho, dist)
+            scores.update(sc)
+    elif rule == "concavity" and size_prior:
+        sc = {"over_seg": np.zeros(m3 + 1), "under_seg": under_seg_scores(g3, m3, mask, rho)}
+        g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist)
     return g3
 
 
@@ -677,7 +684,8 @@ def _union_labels(g, n, pa, pb, merge):
     return newid[root], int(keep.sum())
 
 
-def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_PX, frag_px=30, rho=None):
+def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_PX, frag_px=30, rho=None,
+               size_prior=True):
     """Split a binary aggregate mask into grains, also where they are packed densely.
 
     1. **Markers**: the regional maxima of the distance transform with a dynamic of at least ``h_px``
@@ -690,6 +698,8 @@ def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_P
        background (pieces inside a packed cluster) is kept when the lower piece's dynamic is at least
        ``h_interior_px``.
     3. Pieces under ``frag_px`` pixels join the neighbour they touch most.
+    4. ``size_prior``: pieces that still look merged and hold at least two typical stone areas are
+       split by size-adaptive markers (:func:`imaging._dense.size_prior_split`).
 
     Returns (labels int32 1..m, scores dict of per-grain arrays ``over_seg`` and ``under_seg`` in 0..1
     (index 0 unused): ``over_seg`` is high when a kept boundary of the grain was nearly merged (its
@@ -724,7 +734,28 @@ def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_P
         np.maximum.at(o2, lut3, over)
         over = o2
     under = under_seg_scores(g3, m3, mask, rho)
-    return g3, {"over_seg": over, "under_seg": under, "rho_px": rho}
+    sc = {"over_seg": over, "under_seg": under, "rho_px": rho}
+    if size_prior:
+        g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist)
+    return g3, sc
+
+
+def _apply_size_prior(g, m, mask, sc, rho, dist):
+    """:func:`imaging._dense.size_prior_split` on a concavity split, with its scores carried over."""
+    from ._dense import PRIOR_OVER_SCORE, size_prior_split
+
+    g2, m2, flag, info = size_prior_split(g, m, mask, sc["under_seg"], dist=dist)
+    sc = dict(sc, size_prior=info)
+    if m2 == m:
+        sc["size_prior_split"] = np.zeros(m + 1, bool)
+        return g, m, sc
+    over = np.zeros(m2 + 1)
+    over[:m + 1] = sc["over_seg"]
+    over[flag] = np.maximum(over[flag], PRIOR_OVER_SCORE)
+    sc["over_seg"] = over
+    sc["under_seg"] = under_seg_scores(g2, m2, mask, rho)
+    sc["size_prior_split"] = flag
+    return g2, m2, sc
 
 
 def under_seg_scores(g, m, mask, rho):

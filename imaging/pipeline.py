@@ -80,7 +80,12 @@ class Result:
         if n == 0 or not np.isfinite(o).any():
             return {"scored": False, "n_grains": n}
         n_o, n_u = int(np.count_nonzero(o > 0.5)), int(np.count_nonzero(u > 0.5))
-        return {"scored": True, "n_grains": n, "method": str(self.segmentation.get("separation", "")), "n_unsure_over": n_o, "n_unsure_under": n_u,
+        prior = np.asarray(self.table.get("size_prior_split", np.zeros(n, bool)), bool)
+        sp = self.segmentation.get("size_prior", {})
+        return {"scored": True, "n_grains": n, "method": str(self.segmentation.get("separation", "")),
+                "n_size_prior_split": int(prior.sum()), "n_added_by_size_prior": int(sp.get("n_added", 0)),
+                "typical_grain_mm2": sp.get("typical_grain_mm2", {}),
+                "n_unsure_over": n_o, "n_unsure_under": n_u,
                 "mean_over_seg": round(float(np.nanmean(o)), 4), "mean_under_seg": round(float(np.nanmean(u)), 4),
                 "n_grains_range": [n - (n_o + 1) // 2, n + n_u],
                 "scores": "per grain in the grain table: over_seg_score, under_seg_score (0 sure .. 1 unsure)"}
@@ -345,6 +350,14 @@ def process_image(image, *, pixel_mm=None, diameter_mm=None, disk_mm, labels=Fal
         v = gscores.get(k) if gscores else None
         table[k + "_score"] = (np.round(np.asarray(v, float)[1:nG + 1], 3) if v is not None and len(v) == nG + 1
                                else np.full(nG, np.nan))
+    v = gscores.get("size_prior_split") if gscores else None
+    table["size_prior_split"] = (np.asarray(v, bool)[1:nG + 1] if v is not None and len(v) == nG + 1
+                                 else np.zeros(nG, bool))
+    if gscores and isinstance(gscores.get("size_prior"), dict):
+        sp = gscores["size_prior"]
+        seg["size_prior"] = {"n_added": int(sp.get("n_added_by_size_prior", 0)),
+                             "typical_grain_mm2": {PHASES[int(k)]: (None if a is None else round(a * p * p, 4))
+                                                   for k, a in sp.get("typical_grain_px", {}).items()}}
     # grains cut by the outline (slivers at the edge of a core): not "retained" grains for the disk check
     rim = outline.mask & ~(cv2.erode(outline.mask.astype(np.uint8), np.ones((3, 3), np.uint8),
                                      borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0)
