@@ -7,7 +7,7 @@ Photo (``find_outline_photo``)
    trimmed least squares (refitted on the pixels within 3 robust standard deviations, four times), so a
    lighting gradient on the table, a black or white background, and a disc that runs into the frame
    (its pixels on the border are outliers of the fit) all leave the background model intact. If less
-   than 40 % of the border fits one smooth colour, there is no background (the specimen fills the frame).
+   than 60 % of the border fits one smooth colour, or it scatters by more than 0.06, there is no background (the specimen fills the frame).
 2. **Specimen mask.** Pixels whose colour differs from the background surface by more than
    ``max(6 σ, 0.04)`` (σ the border's robust noise; the Otsu split of the distance is the second
    try), 5×5 median, closed and opened with a disk of 1 % of the image, the largest blob, holes filled.
@@ -382,8 +382,9 @@ def _find_outline(image, mode="auto"):
     rows, cols = image.shape[:2]
     dist, sig, share = background_distance(image)
     if share < 0.6 or sig > 0.06:
-        why = (f"the image border is not a uniform background (only {100 * share:.0f} % of it fits one smooth "
-               f"colour, noise {sig:.3f}: the specimen may fill the frame)")
+        saw = (f"only {100 * share:.0f} % of it fits one smooth colour" if share < 0.6 else
+               f"its colour scatters by {sig:.3f} about the best smooth surface, more than 0.06")
+        why = f"the image border is not a uniform background ({saw}: the specimen may fill the frame)"
         if mode == "rect":
             return full_frame(image.shape, "full-frame (no background around the specimen)"), None
         return None, why

@@ -261,3 +261,13 @@ def test_no_outline_names_what_it_saw_and_the_option(tmp_path, capsys):
     cv2.imwrite(str(tmp_path / "noise.png"), img)
     err = _bad(tmp_path, capsys, tmp_path / "noise.png", "--diameter-mm", 100, "--disk-mm", 0.5)
     assert "noise.png" in err and "border" in err and "--outline" in err and "--pixel-mm" in err
+    assert "scatters" in err and "only 100 %" not in err  # says what it saw: a border that is not one colour
+    assert len([ln for ln in err.strip().splitlines() if ln.strip()]) == 1
+    # a uniform image: a border of one colour but nothing standing out from it
+    cv2.imwrite(str(tmp_path / "grey.png"), np.full((300, 300, 3), 128, np.uint8))
+    err = _bad(tmp_path, capsys, tmp_path / "grey.png", "--diameter-mm", 100, "--disk-mm", 0.5)
+    assert "grey.png" in err and "--outline" in err
+    assert len([ln for ln in err.strip().splitlines() if ln.strip()]) == 1
+    # --outline circle where there is none names the other options
+    err = _bad(tmp_path, capsys, tmp_path / "noise.png", "--pixel-mm", 0.1, "--outline", "circle", "--disk-mm", 0.5)
+    assert "noise.png" in err and "--outline auto, none or MASK.png" in err
