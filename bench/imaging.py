@@ -203,10 +203,12 @@ def hard():
     return out, ok
 
 
-def dense():
+def dense(seeds=(1, 2, 3, 4, 5)):
     """Grain counts in dense packings from the aggregate mask alone (the hard case of separation):
     synth.make_mosaic (Voronoi mosaic with gaps and contacts) and an independent generator (ellipses
-    grown until they meet, tests/imaging/indep.py); targets +-10 % up to 85 %, +-20 % at 85-90 %."""
+    grown until they meet, tests/imaging/indep.py), several seeds per coverage; the default separation
+    (size prior on at >= 80 % coverage) beside the watershed alone (size_prior=False) and the earlier
+    'neck' rule. Targets +-10 % up to 85 %, +-20 % at 85-90 %; 93 and 96 % are shown, not judged."""
     from imaging import separate_grains
     from imaging.synth import make_mosaic
 
@@ -214,33 +216,41 @@ def dense():
     from indep import ellipse_mosaic  # noqa: E402
 
     out, ok = [], True
-    print("\ndense packings: grain count from the mask (method concavity; the earlier 'neck' rule beside it)")
-    print(f"{'generator':28s} {'coverage':>8s} {'truth':>6s} {'found':>6s} {'err %':>6s} {'range':>11s} {'neck':>6s} "
-          f"{'neck %':>7s} {'target':>6s}")
-    cases = [("synth.make_mosaic seed 2", c, None) for c in (0.85, 0.88, 0.90)] + \
-        [("indep ellipses seed 3", c, 3) for c in (0.60, 0.75, 0.80, 0.85, 0.88)] + \
-        [("indep ellipses seed 4", c, 4) for c in (0.60, 0.75, 0.80, 0.85, 0.88)]
-    for name, cov, seed in cases:
-        if seed is None:
-            m = make_mosaic(60.0, 0.1, cov, seed=2)
-            lab = np.where(m.labels >= 2, 2, m.labels).astype(np.uint8)
-            n_true, c = m.n_grains, m.info["coverage"]
-        else:
-            g, c = ellipse_mosaic(400, 400, 34, cov, seed=seed)
-            lab = np.where(g > 0, 2, 1).astype(np.uint8)
-            n_true = int(g.max())
-        gg, _, sc = separate_grains(lab, 0.1, return_scores=True)
-        n = int(gg.max())
-        n_o, n_u = int((sc["over_seg"] > 0.5).sum()), int((sc["under_seg"] > 0.5).sum())
-        gn, _ = separate_grains(lab, 0.1, method="neck")
-        err = 100.0 * (n - n_true) / n_true
-        tol = 10.0 if cov <= 0.85 + 1e-9 else 20.0
-        good = abs(err) <= tol
+    print(f"\ndense packings: grain count from the mask, seeds {list(seeds)} (error % per seed; default | "
+          "watershed without the size prior | neck rule: mean error)")
+    print(f"{'generator':18s} {'coverage':>8s} {'default: error % per seed':44s} {'mean':>6s} {'max|e|':>6s} "
+          f"{'no prior':>8s} {'neck':>6s} {'unsure':>6s} {'target':>6s}")
+    gens = [("indep ellipses", c) for c in (0.75, 0.85, 0.88, 0.90, 0.93, 0.96)] + \
+        [("synth.make_mosaic", c) for c in (0.75, 0.85, 0.88, 0.90, 0.93, 0.95)]
+    for name, cov in gens:
+        errs, e_off, e_neck, covs, unsure = [], [], [], [], []
+        for seed in seeds:
+            if name.startswith("synth"):
+                m = make_mosaic(60.0, 0.1, cov, seed=seed)
+                lab = np.where(m.labels >= 2, 2, m.labels).astype(np.uint8)
+                n_true, c = m.n_grains, m.info["coverage"]
+            else:
+                g, c = ellipse_mosaic(400, 400, 34, cov, seed=seed)
+                lab = np.where(g > 0, 2, 1).astype(np.uint8)
+                n_true = int(g.max())
+            gg, _, sc = separate_grains(lab, 0.1, return_scores=True)
+            n = int(gg.max())
+            n_off = int(separate_grains(lab, 0.1, size_prior=False)[0].max())
+            n_neck = int(separate_grains(lab, 0.1, method="neck")[0].max())
+            errs.append(100.0 * (n - n_true) / n_true)
+            e_off.append(100.0 * (n_off - n_true) / n_true)
+            e_neck.append(100.0 * (n_neck - n_true) / n_true)
+            covs.append(c)
+            unsure.append(int(((sc["over_seg"] > 0.5) | (sc["under_seg"] > 0.5))[1:].sum()) / max(n, 1))
+        tol = 10.0 if cov <= 0.85 + 1e-9 else (20.0 if cov <= 0.90 + 1e-9 else None)
+        good = tol is None or max(abs(e) for e in errs) <= tol
         ok &= good
-        out.append({"generator": name, "coverage": c, "n_truth": n_true, "n_found": n, "err_pct": err,
-                    "n_range": [n - (n_o + 1) // 2, n + n_u], "n_neck": int(gn.max()), "target_pct": tol, "ok": bool(good)})
-        print(f"{name:28s} {c:8.3f} {n_true:6d} {n:6d} {err:+6.1f} {n - (n_o + 1) // 2:5d}-{n + n_u:<5d} {int(gn.max()):6d} "
-              f"{100.0 * (int(gn.max()) - n_true) / n_true:+7.1f} {tol:5.0f}%  {'' if good else 'MISSED'}")
+        out.append({"generator": name, "coverage": float(np.mean(covs)), "seeds": list(seeds), "err_pct": errs,
+                    "err_pct_no_size_prior": e_off, "err_pct_neck": e_neck, "unsure_share": unsure,
+                    "target_pct": tol, "ok": bool(good)})
+        print(f"{name:18s} {np.mean(covs):8.3f} {' '.join(f'{e:+6.1f}' for e in errs):44s} {np.mean(errs):+6.1f} "
+              f"{max(abs(e) for e in errs):6.1f} {np.mean(e_off):+8.1f} {np.mean(e_neck):+6.1f} "
+              f"{np.mean(unsure):6.2f} {('' if tol is None else f'{tol:5.0f}%'):>6s}  {'' if good else 'MISSED'}")
     return out, ok
 
 
@@ -252,7 +262,13 @@ def main(argv=None):
     ap.add_argument("--reference-tree", default=None, metavar="DIR",
                     help="another checkout (e.g. /work/main) whose pipeline is timed on the same photo, interleaved")
     ap.add_argument("--speed-only", action="store_true", help="only the speed section")
+    ap.add_argument("--dense-only", action="store_true", help="only the dense-packing section")
     a = ap.parse_args(argv)
+    if a.dense_only:
+        rows, ok = dense()
+        if a.json:
+            Path(a.json).write_text(json.dumps({"dense": rows, "all_met": ok}, indent=2, default=float) + "\n")
+        return 0 if ok else 1
     rows, t_synth = speed(a.repeat, a.reference_tree)
     print(f"speed (best of {a.repeat}; synthetic photo made in {t_synth:.1f} s, not counted)")
     stages = [k for k in rows[0]["stages_s"] if k != "total"]
