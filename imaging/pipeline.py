@@ -142,20 +142,26 @@ OUTLINE_FIX = ("--outline circle|rect|none (none: the whole image is the specime
                "(non-zero inside the specimen); or crop the image to the specimen")
 
 
-def read_outline_mask(path, shape):
-    """A specimen mask image (non-zero inside) of the image's size, as bool."""
+def _read_mask(path, shape, field, what):
+    """A mask image (non-zero inside) of the image's size, as bool; ``what`` names it in the message."""
     from ._io import _imread
 
     m = _imread(path)
     if m.ndim == 3:
         m = m.max(axis=2)
     if m.shape != tuple(shape[:2]):
-        raise InputError(f"the outline mask is {m.shape[1]}x{m.shape[0]} px, the image {shape[1]}x{shape[0]} px",
-                         path=path, field="--outline", fix="give a mask of the same size as the image")
-    if not (m > 0).any():
+        raise InputError(f"the {what} is {m.shape[1]}x{m.shape[0]} px, the image {shape[1]}x{shape[0]} px",
+                         path=path, field=field, fix="give a mask of the same size as the image")
+    return m > 0
+
+
+def read_outline_mask(path, shape):
+    """A specimen mask image (non-zero inside) of the image's size, as bool."""
+    m = _read_mask(path, shape, "--outline", "outline mask")
+    if not m.any():
         raise InputError("the outline mask is all 0 (no specimen pixels)", path=path, field="--outline",
                          fix="paint the specimen non-zero (white) and the rest 0 (black)")
-    return m > 0
+    return m
 
 
 def _resolve_outline(image, labels_given, pixel_mm, diameter_mm, path, outline="auto"):
@@ -408,15 +414,7 @@ def process_image(image, *, pixel_mm=None, diameter_mm=None, disk_mm, labels=Fal
 
 def read_rap_mask(path, shape):
     """A RAP mask image (non-zero = RAP) of the same size as the photo."""
-    from ._io import _imread
-
-    m = _imread(path)
-    if m.ndim == 3:
-        m = m.max(axis=2)
-    if m.shape != tuple(shape[:2]):
-        raise InputError(f"the RAP mask is {m.shape[1]}x{m.shape[0]} px, the image {shape[1]}x{shape[0]} px",
-                         path=path, field="--rap-mask", fix="give a mask of the same size as the image")
-    return m > 0
+    return _read_mask(path, shape, "--rap-mask", "RAP mask")
 
 
 def image_to_specimen(path, *, labels=False, rap_mask=None, **kw):
