@@ -18,9 +18,9 @@ def _count(lab, **kw):
 
 @pytest.mark.parametrize("coverage,tol", [(0.85, 0.10), (0.88, 0.20), (0.90, 0.20)])
 def test_independent_dense_packings_count(coverage, tol):
-    # the targets: +-10 % up to 85 %, +-20 % at 85-90 %; three seeds (not the ones the defaults
-    # were looked at with first: 1-3 were, these are 6-8)
-    for seed in (6, 7, 8):
+    # the targets: +-10 % up to 85 %, +-20 % at 85-90 %; three seeds held out (the defaults of
+    # imaging._dense were chosen looking at seeds 1-8 only)
+    for seed in (9, 10, 11):
         g, cov = ellipse_mosaic(400, 400, 34, coverage, seed=seed)
         n_true = int(g.max())
         n, sc = _count(np.where(g > 0, 2, 1).astype(np.uint8))
@@ -35,7 +35,7 @@ def test_independent_dense_packings_count(coverage, tol):
 def test_size_prior_recovers_what_the_watershed_cannot():
     # at 90 % coverage the watershed alone misses more than a fifth of the grains on every seed; with the
     # size prior the miss is within the target (a planted count, not a remembered number)
-    for seed in (6, 7):
+    for seed in (9, 12):
         g, _ = ellipse_mosaic(400, 400, 34, 0.90, seed=seed)
         lab = np.where(g > 0, 2, 1).astype(np.uint8)
         n_true = int(g.max())
