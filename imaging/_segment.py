@@ -297,16 +297,32 @@ def _hysteresis(low, core):
 
 
 def _grow_labels(seed, allowed, steps):
-    """Grow integer labels ``seed`` (0 none) into ``allowed`` pixels by up to ``steps`` 3×3 dilations."""
-    g = seed.astype(np.float32)
+    """Grow integer labels ``seed`` (0 none) into ``allowed`` pixels by up to ``steps`` 3×3 dilations
+    (each new pixel takes the largest label among its 8 neighbours). Dilated in the narrowest type that
+    holds the labels (uint8 phases, uint16 grain ids: exact, and 2-4× less memory than float32); only
+    the rows and columns of the allowed pixels (plus the steps) are dilated."""
+    seed = np.asarray(seed)
+    out = seed.astype(np.int32)
+    rr = np.flatnonzero(allowed.any(axis=1))
+    if rr.size == 0 or steps <= 0:
+        return out
+    cc = np.flatnonzero(allowed.any(axis=0))
+    k = int(steps) + 1
+    r0, r1 = max(rr[0] - k, 0), min(rr[-1] + k + 1, seed.shape[0])
+    c0, c1 = max(cc[0] - k, 0), min(cc[-1] + k + 1, seed.shape[1])
+    top = int(seed[r0:r1, c0:c1].max()) if seed.size else 0
+    dt = np.uint8 if top <= 255 else (np.uint16 if top <= 65535 else np.float32)
+    g = seed[r0:r1, c0:c1].astype(dt)
+    alw = allowed[r0:r1, c0:c1]
     ker = np.ones((3, 3), np.uint8)
     for _ in range(int(steps)):
         d = cv2.dilate(g, ker)
-        new = (g == 0) & allowed & (d > 0)
+        new = (g == 0) & alw & (d > 0)
         if not new.any():
             break
         g[new] = d[new]
-    return g.astype(np.int32)
+    out[r0:r1, c0:c1] = g
+    return out
 
 
 RAP_MODES = ("default", "auto", "none")
