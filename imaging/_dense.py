@@ -32,6 +32,15 @@ MIN_RATIO = 2.0
 MIN_SINGLES = 5
 #: over-segmentation score given to every piece of a size-prior split (its cuts are a guess)
 PRIOR_OVER_SCORE = 0.6
+#: photos: a segmented stone comes out smaller than the stone (its edge at 45 % of the way from the
+#: mortar tone, a one-pixel cut where two grown stones meet), a cluster only along its outer edge, so
+#: the typical area is biased low against a cluster's: k pieces need (k + 0.4) typical areas there
+#: (with 0: +12 ... +21 % on the independent ellipse photos at 85-88 %)
+PHOTO_K_OFFSET = 0.4
+#: segment() uses the size prior on photos where the segmented stones cover at least this share (the
+#: segmented share is the true one + 0.01-0.02 on the ellipse photos; at 0.75-0.80 true coverage the
+#: prior would overshoot: +9 ... +15 %)
+PHOTO_PRIOR_COVERAGE = 0.83
 #: separate_grains(size_prior='auto') uses the size prior only where the stones cover at least this
 #: share of the specimen: below it stones are seen alone or in notched pairs and the watershed holds
 #: the count (on make_mosaic at 75 % it would split large single stones: +29 % against +4 %)
@@ -81,9 +90,10 @@ def typical_area(area, under, on_frame=None, min_singles=MIN_SINGLES, weighted=F
     return float(a[np.searchsorted(c, 0.5 * c[-1])])
 
 
-def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None):
+def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_offset=0.0):
     """Split the pieces of ``g`` (labels 1..n) that look merged (``under`` ≥ 0.5) and hold at least
-    ``min_ratio`` typical stone areas into round(area / typical) pieces (module docstring).
+    ``min_ratio`` typical stone areas into round(area / typical - k_offset) pieces (module docstring;
+    photos use :data:`PHOTO_K_OFFSET`).
 
     Returns (labels 1..m, m, bool per new label: came from a size-prior split, info dict).
     """
@@ -110,7 +120,9 @@ def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None):
     for i in cand:
         sl = objs[i - 1]
         reg = g[sl] == i
-        k = int(round(area[i] / a_typ))
+        k = int(np.floor(area[i] / a_typ + 0.5 - k_offset))
+        if k < 2:
+            continue
         yy, xx = np.nonzero(reg)
         pts = np.column_stack([xx, yy]).astype(np.float64)
         cen = kmeans_points(pts, k)

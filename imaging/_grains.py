@@ -29,6 +29,8 @@ from scipy import ndimage as ndi
 
 from asphalt_dem.jit import njit
 
+from ._dense import PHOTO_K_OFFSET
+
 #: default marker suppression: dynamic in pixels and in millimetres (the larger applies), neck ratio
 H_PX = 1.5
 H_MM = 0.0
@@ -478,11 +480,11 @@ def split_by_tone(mask, image, *, h_px=H_PX, neck_ratio=NECK_RATIO, tone_z=5.0, 
         scores["over_seg"] = over
         scores["under_seg"] = under_seg_scores(g3, m3, mask, rho)
         if rule == "concavity" and size_prior:
-            g3, m3, sc = _apply_size_prior(g3, m3, mask, scores, rho, dist)
+            g3, m3, sc = _apply_size_prior(g3, m3, mask, scores, rho, dist, PHOTO_K_OFFSET)
             scores.update(sc)
     elif rule == "concavity" and size_prior:
         sc = {"over_seg": np.zeros(m3 + 1), "under_seg": under_seg_scores(g3, m3, mask, rho)}
-        g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist)
+        g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist, PHOTO_K_OFFSET)
     return g3
 
 
@@ -740,11 +742,11 @@ def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_P
     return g3, sc
 
 
-def _apply_size_prior(g, m, mask, sc, rho, dist):
+def _apply_size_prior(g, m, mask, sc, rho, dist, k_offset=0.0):
     """:func:`imaging._dense.size_prior_split` on a concavity split, with its scores carried over."""
     from ._dense import PRIOR_OVER_SCORE, size_prior_split
 
-    g2, m2, flag, info = size_prior_split(g, m, mask, sc["under_seg"], dist=dist)
+    g2, m2, flag, info = size_prior_split(g, m, mask, sc["under_seg"], dist=dist, k_offset=k_offset)
     sc = dict(sc, size_prior=info)
     if m2 == m:
         sc["size_prior_split"] = np.zeros(m + 1, bool)

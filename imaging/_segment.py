@@ -72,6 +72,8 @@ class SegmentParams:
     separation: str = "auto"      # touching stones: 'concavity' (contacts where the mask is notched), 'neck', or
     #                               'auto': concavity when stones cover > 70 % of the specimen, else neck
     concavity: float = 0.6        # ... notch level of a contact (imaging._grains.CONCAVITY for masks: 0.55)
+    size_prior: object = "auto"   # dense packings: split merged-looking pieces by the typical stone area
+    #                               (imaging._dense); 'auto': where the stones cover >= 83 %, True, False
 
 
 @njit()
@@ -494,7 +496,11 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
     scores = {}
     from ._grains import choose_method
 
-    sep = choose_method(p.separation, float(np.count_nonzero(stone)) / max(int(np.count_nonzero(mask)), 1))
+    from ._dense import PHOTO_PRIOR_COVERAGE
+
+    cover = float(np.count_nonzero(stone)) / max(int(np.count_nonzero(mask)), 1)
+    sep = choose_method(p.separation, cover)
+    prior = sep == "concavity" and (cover >= PHOTO_PRIOR_COVERAGE if p.size_prior == "auto" else bool(p.size_prior))
     info["separation"] = sep
     if p.tone_split and image.ndim == 3:
         # colour flattened by the same lighting field; touching stones of different tone are split
@@ -513,13 +519,13 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
             interior = cv2.erode(stone.astype(np.uint8), _disk(2)) > 0
             cut = stone & ~(interior & (grad > p.edge_cut))
         grains = split_by_tone(cut, rgb, tone_z=p.tone_z, neck_ratio=p.neck_ratio, frag_px=frag_px,
-                               rule=sep, concavity=p.concavity, scores=scores)
+                               rule=sep, concavity=p.concavity, scores=scores, size_prior=prior)
         if p.edge_cut > 0:
             grains = _grow_labels(grains, stone & (grains == 0), 4)
     else:
         if p.tone_split:
             grains = split_by_tone(stone, g, tone_z=p.tone_z, neck_ratio=p.neck_ratio, frag_px=frag_px,
-                                   rule=sep, concavity=p.concavity, scores=scores)
+                                   rule=sep, concavity=p.concavity, scores=scores, size_prior=prior)
         else:
             grains, _, sc = separate_grains(np.where(stone, 2, 0).astype(np.uint8), pixel_mm, method=sep,
                                             concavity=p.concavity, return_scores=True)

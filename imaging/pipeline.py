@@ -330,7 +330,11 @@ def process_image(image, *, pixel_mm=None, diameter_mm=None, disk_mm, labels=Fal
     if seg_grains is not None:  # the segmentation already split the stones (and gave RAP grains their film)
         if int(seg_grains.max()) + 1 != len(raw_scores.get("over_seg", [])):
             raw_scores = {}
+        prior_info = raw_scores.get("size_prior")
         grains, gphase, gscores = _renumber(seg_grains, lab, raw_scores)
+        if isinstance(prior_info, dict):  # from a photo: one stone mask, its typical area
+            gscores["size_prior"] = {"n_added_by_size_prior": prior_info.get("n_added_by_size_prior", 0),
+                                     "typical_grain_px": {"2": prior_info.get("typical_grain_px")}}
     elif grains is not None:  # the user's grains (a corrected --grains-out): used as they are
         g_in = np.where(np.isin(lab, (2, 3)), np.asarray(grains, np.int32), 0)
         grains, gphase = _renumber(g_in, lab)

@@ -80,3 +80,23 @@ def test_kmeans_is_deterministic_and_balanced():
     assert np.array_equal(c1, kmeans_points(pts, 3))
     # three equal 40 x 40 squares: centres at x = 19.5, 59.5, 99.5
     assert np.allclose(np.sort(c1[:, 0]), [19.5, 59.5, 99.5], atol=1.0)
+
+
+def test_dense_photo_count_with_the_size_prior():
+    # photos of the ellipse packings (indep's own texture) through the whole pipeline at 88 %: within
+    # the issue's +-20 %, and nearer the truth than without the size prior (which falls 14-29 % short)
+    from imaging import SegmentParams, process_image
+
+    from indep import texture
+
+    for seed in (10, 11):
+        g, _ = ellipse_mosaic(400, 400, 34, 0.88, seed=seed)
+        n_true = int(g.max())
+        kw = dict(pixel_mm=0.1, disk_mm=0.1, outline="none", aggregate_tone="light")
+        on = process_image(texture(g, seed=seed), **kw)
+        off = process_image(texture(g, seed=seed), params=SegmentParams(size_prior=False), **kw)
+        n_on, n_off = len(on.table["label"]), len(off.table["label"])
+        assert abs(n_on - n_true) <= 0.20 * n_true, (seed, n_on, n_true)
+        assert abs(n_on - n_true) < abs(n_off - n_true), (seed, n_on, n_off, n_true)
+        sep = on.summary()["separation"]
+        assert sep["n_added_by_size_prior"] > 0 and sep["n_size_prior_split"] > 0
