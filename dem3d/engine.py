@@ -9,7 +9,9 @@ it through the one driver. The numerics live beside it:
 * :mod:`dem3d.contacts` — the contact laws (coefficients, rows, closed forms), registered by name.
 
 The array layout is documented in :mod:`dem3d.kernels`; ``fn``, ``fs``, ``ukn`` and ``uks`` are views
-of the one contact-state array ``st``.
+of the one contact-state array ``st`` (one row per state component, one column per contact).
+:class:`Model3D` keeps its contacts sorted by type (stably; ``contact_order`` maps them back to the
+order they were given in), so the kernel's blocks of one type are full.
 """
 from __future__ import annotations
 
@@ -36,7 +38,8 @@ class Model3D:
     pos, rad : (N, 3), (N,) arrays, m
     density : (N,) kg/m³ (already mass-scaled by the caller, which reports the factor)
     group : (N,) int, 0 free, 1 bottom plate (fixed), 2 top plate (driven)
-    ci, cj, ctype : (M,) contact particle indices and type rows
+    ci, cj, ctype : (M,) contact particle indices and type rows; the model keeps them sorted by type
+        (``contact_order``: model contact k is the given contact ``contact_order[k]``)
     laws : list of (law_class, params_normal, params_shear), one per contact type
     threads : thread chunks of the kernels (default 1)
     """
@@ -54,9 +57,12 @@ class Model3D:
         self.invI = np.where(free, 1.0 / self.inertia, 0.0)
         self.vel = np.zeros((n, 3))
         self.omg = np.zeros((n, 3))
-        self.ci = np.ascontiguousarray(ci, dtype=np.int64)
-        self.cj = np.ascontiguousarray(cj, dtype=np.int64)
-        self.ctype = np.ascontiguousarray(ctype, dtype=np.int64)
+        ctype = np.asarray(ctype, dtype=np.int64)
+        #: model contact k is given contact contact_order[k] (a stable sort by type)
+        self.contact_order = np.argsort(ctype, kind="stable")
+        self.ci = np.ascontiguousarray(np.asarray(ci, dtype=np.int64)[self.contact_order])
+        self.cj = np.ascontiguousarray(np.asarray(cj, dtype=np.int64)[self.contact_order])
+        self.ctype = np.ascontiguousarray(ctype[self.contact_order])
         #: the contact point's share of the centre distance on i's side, r_i/(r_i + r_j)
         self.lever = np.ascontiguousarray(self.rad[self.ci] / (self.rad[self.ci] + self.rad[self.cj]))
         self._alloc_state(0)
@@ -83,18 +89,19 @@ class Model3D:
 
     # ------------------------------------------------------------ contact state and laws
     def _alloc_state(self, n_states):
-        """The contact state ``st`` (M, 4·(1 + n_states)), keeping what fits of the old one."""
+        """The contact state ``st`` (4·(1 + n_states), M), keeping what fits of the old one."""
         old = getattr(self, "st", None)
-        self.st = np.zeros((len(self.ci), STATE_COLS * (1 + n_states)))
+        self.st = np.zeros((STATE_COLS * (1 + n_states), len(self.ci)))
         if old is not None:
-            w = min(old.shape[1], self.st.shape[1])
-            self.st[:, :w] = old[:, :w]
+            w = min(old.shape[0], self.st.shape[0])
+            self.st[:w] = old[:w]
         self.n_states = n_states
-        #: views: normal force (tension +, N), shear force (3), internal states (normal; 3 shear)
-        self.fn = self.st[:, 0]
-        self.fs = self.st[:, 1:4]
-        self.ukn = self.st[:, 4::4]
-        self.uks = [self.st[:, 5::4], self.st[:, 6::4], self.st[:, 7::4]]
+        #: views, one row per contact: normal force (tension +, N), shear force (M, 3), internal
+        #: states (normal (M, S); shear, one (M, S) view per component)
+        self.fn = self.st[0]
+        self.fs = self.st[1:4].T
+        self.ukn = self.st[4::4].T
+        self.uks = [self.st[5::4].T, self.st[6::4].T, self.st[7::4].T]
 
     @property
     def fbuf(self):
@@ -307,8 +314,9 @@ class Model3D:
 
     # ------------------------------------------------------------ checkpoint
     def checkpoint(self):
-        """Every array that defines the state (np.savez-able): restart bit for bit."""
-        return dict(pos=self.pos, vel=self.vel, omg=self.omg, st=self.st, t=np.array(self.t),
+        """Every array that defines the state (np.savez-able): restart bit for bit. ``st`` is saved
+        one row per contact (M, 4·(1 + S)), in the model's (type-sorted) contact order."""
+        return dict(pos=self.pos, vel=self.vel, omg=self.omg, st=self.st.T, t=np.array(self.t),
                     wpar=self.wpar, wfs=self.wfs, cl_X=self.cl_X, cl_Q=self.cl_Q, cl_V=self.cl_V,
                     cl_L=self.cl_L)
 
@@ -316,11 +324,11 @@ class Model3D:
         self.pos[:] = ck["pos"]
         self.vel[:] = ck["vel"]
         self.omg[:] = ck["omg"]
-        st = np.asarray(ck["st"])
-        if st.shape[1] > self.st.shape[1]:
-            self._alloc_state(st.shape[1] // STATE_COLS - 1)
+        st = np.asarray(ck["st"]).T
+        if st.shape[0] > self.st.shape[0]:
+            self._alloc_state(st.shape[0] // STATE_COLS - 1)
         self.st[:] = 0.0
-        self.st[:, :st.shape[1]] = st
+        self.st[:st.shape[0]] = st
         if "wpar" in ck:
             self.wpar[:] = ck["wpar"]
             self.wfs[:] = ck["wfs"]

@@ -8,9 +8,10 @@ Arrays (float64 positions: a step's displacement is far below float32 resolution
   1/kg, 1/(kg m²) — zero for kinematic (plate) particles and clump members;
 * contacts ``ci``, ``cj`` (M) particle indices, ``lever`` (M) r_i/(r_i + r_j), ``ctype`` (M) row of
   the coefficient table;
-  ``st`` (M, 4·(1 + S)) the contact state, per contact ``[Fn, Fsx, Fsy, Fsz]`` (N; tension +)
-  then, for each internal state e < S, ``[un_e, usx_e, usy_e, usz_e]`` (one cache line per
-  contact for a one-state law such as Burgers);
+  ``st`` (4·(1 + S), M) the contact state, one row per component: ``[Fn, Fsx, Fsy, Fsz]`` (N;
+  tension +) then, for each internal state e < S, ``[un_e, usx_e, usy_e, usz_e]`` (structure of
+  arrays: the contact loop reads and writes each component as a contiguous stream, which is what
+  lets it vectorise across contacts);
 * ``coef`` (T, 2, ROW): the :mod:`rheology.discrete` rows per contact type, direction 0 normal,
   1 shear (the three shear components share the row);
 * ``buf`` (chunks, N, 6): force (3) and moment (3) per particle, one buffer per thread chunk
@@ -30,10 +31,11 @@ from __future__ import annotations
 import math
 import os
 
+import numba
 import numpy as np
 from numba import prange
 
-from asphalt_dem.jit import njit, pnjit
+from asphalt_dem.jit import INLINE, njit, pnjit
 from rheology.discrete import PER_STATE
 
 # OpenMP threads that wait at the end of a parallel region spin by default (libgomp); on a shared
@@ -47,133 +49,266 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 STATE_COLS = 4
 
 
+#: contacts per block of the contact pass: a block's forces (6 × BLOCK float64, 12 kB) stay in L1
+#: between the block's vectorised state update and its scatter into the particle buffer
+BLOCK = 256
+
+
+@numba.njit(**INLINE)
+def _kinematics(xi, yi, zi, xj, yj, zj, vix, viy, viz, vjx, vjy, vjz, oix, oiy, oiz, ojx, ojy, ojz,
+                lev, dt):
+    """Unit normal i→j, centre distance, and the contact point's normal and shear displacement
+    increments from the two spheres' velocities (v + ω × arm). Scalars only. Coincident centres
+    (which a bonded lattice cannot have) give a zero normal (and no force, :func:`_forces`)."""
+    dx = xj - xi
+    dy = yj - yi
+    dz = zj - zi
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    inv = 1.0 / max(dist, 1e-300)  # (branch-free: coincident centres give n = 0)
+    nx = dx * inv
+    ny = dy * inv
+    nz = dz * inv
+    li = dist * lev
+    lj = dist - li
+    wx = ojx * lj + oix * li
+    wy = ojy * lj + oiy * li
+    wz = ojz * lj + oiz * li
+    vrx = vjx - vix - wy * nz + wz * ny
+    vry = vjy - viy - wz * nx + wx * nz
+    vrz = vjz - viz - wx * ny + wy * nx
+    vn = vrx * nx + vry * ny + vrz * nz
+    return nx, ny, nz, dist, vn * dt, (vrx - vn * nx) * dt, (vry - vn * ny) * dt, (vrz - vn * nz) * dt
+
+
+@numba.njit(**INLINE)
+def _tangential(x, y, z, nx, ny, nz):
+    """(x, y, z) projected on the plane normal to n (scalars only)."""
+    p = x * nx + y * ny + z * nz
+    return x - p * nx, y - p * ny, z - p * nz
+
+
+@numba.njit(**INLINE)
+def _spring_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch):
+    """Contacts k0..k1−1, all of type ``t`` with zero-state rows (springs): the state update, and
+    per contact the force on i (``o[0:3]`` of the block column) and dist·(n × F) (``o[3:6]``, the
+    moments' common factor). A straight line whose coefficients are loop constants: the loop
+    vectorises across contacts (each state component is one contiguous row of ``st``)."""
+    an = coef[t, 0, 1]
+    afn = coef[t, 0, 2]
+    asd = coef[t, 1, 1]
+    afs = coef[t, 1, 2]
+    for kq in range(k0, k1):
+        k = numba.uint64(kq)  # unsigned: no negative-index wraparound, so st[:, k] streams
+        i = ci[k]
+        j = cj[k]
+        nx, ny, nz, dist, dun, dsx, dsy, dsz = _kinematics(
+            pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2],
+            vel[i, 0], vel[i, 1], vel[i, 2], vel[j, 0], vel[j, 1], vel[j, 2],
+            omg[i, 0], omg[i, 1], omg[i, 2], omg[j, 0], omg[j, 1], omg[j, 2], lever[k], dt)
+        fo = st[0, k]
+        gx, gy, gz = _tangential(st[1, k], st[2, k], st[3, k], nx, ny, nz)
+        f_n = an * dun + afn * fo
+        f_x = asd * dsx + afs * gx
+        f_y = asd * dsy + afs * gy
+        f_z = asd * dsz + afs * gz
+        Fx, Fy, Fz, Dx, Dy, Dz = _forces(f_n, f_x, f_y, f_z, nx, ny, nz, dist)
+        st[0, k] = f_n
+        st[1, k] = f_x
+        st[2, k] = f_y
+        st[3, k] = f_z
+        q = kq - k0
+        o[ch, 0 * BLOCK + q] = Fx
+        o[ch, 1 * BLOCK + q] = Fy
+        o[ch, 2 * BLOCK + q] = Fz
+        o[ch, 3 * BLOCK + q] = Dx
+        o[ch, 4 * BLOCK + q] = Dy
+        o[ch, 5 * BLOCK + q] = Dz
+
+
+@numba.njit(**INLINE)
+def _one_state_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch):
+    """As :func:`_spring_block` for one-state rows (Burgers, gk:1, spring+burgers)."""
+    an = coef[t, 0, 1]
+    afn = coef[t, 0, 2]
+    asd = coef[t, 1, 1]
+    afs = coef[t, 1, 2]
+    a1n = coef[t, 0, 3]
+    b1n = coef[t, 0, 4]
+    g1n = coef[t, 0, 5]
+    h1n = coef[t, 0, 6]
+    a1s = coef[t, 1, 3]
+    b1s = coef[t, 1, 4]
+    g1s = coef[t, 1, 5]
+    h1s = coef[t, 1, 6]
+    for kq in range(k0, k1):
+        k = numba.uint64(kq)  # unsigned: no negative-index wraparound, so st[:, k] streams
+        i = ci[k]
+        j = cj[k]
+        nx, ny, nz, dist, dun, dsx, dsy, dsz = _kinematics(
+            pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2],
+            vel[i, 0], vel[i, 1], vel[i, 2], vel[j, 0], vel[j, 1], vel[j, 2],
+            omg[i, 0], omg[i, 1], omg[i, 2], omg[j, 0], omg[j, 1], omg[j, 2], lever[k], dt)
+        fo = st[0, k]
+        gx, gy, gz = _tangential(st[1, k], st[2, k], st[3, k], nx, ny, nz)
+        un = st[4, k]
+        ux, uy, uz = _tangential(st[5, k], st[6, k], st[7, k], nx, ny, nz)
+        # F⁺ = a_du·Δu + a_f·F + a₁·u₁, u₁⁺ = b₁·u₁ + g₁·(F⁺ + F) + h₁·Δu
+        f_n = an * dun + afn * fo + a1n * un
+        f_x = asd * dsx + afs * gx + a1s * ux
+        f_y = asd * dsy + afs * gy + a1s * uy
+        f_z = asd * dsz + afs * gz + a1s * uz
+        st[4, k] = b1n * un + g1n * (f_n + fo) + h1n * dun
+        st[5, k] = b1s * ux + g1s * (f_x + gx) + h1s * dsx
+        st[6, k] = b1s * uy + g1s * (f_y + gy) + h1s * dsy
+        st[7, k] = b1s * uz + g1s * (f_z + gz) + h1s * dsz
+        Fx, Fy, Fz, Dx, Dy, Dz = _forces(f_n, f_x, f_y, f_z, nx, ny, nz, dist)
+        st[0, k] = f_n
+        st[1, k] = f_x
+        st[2, k] = f_y
+        st[3, k] = f_z
+        q = kq - k0
+        o[ch, 0 * BLOCK + q] = Fx
+        o[ch, 1 * BLOCK + q] = Fy
+        o[ch, 2 * BLOCK + q] = Fz
+        o[ch, 3 * BLOCK + q] = Dx
+        o[ch, 4 * BLOCK + q] = Dy
+        o[ch, 5 * BLOCK + q] = Dz
+
+
+@numba.njit(**INLINE)
+def _states_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch):
+    """As :func:`_spring_block` for rows of any state count (a loop over the states per contact)."""
+    ns = int(coef[t, 0, 0])
+    an = coef[t, 0, 1]
+    afn = coef[t, 0, 2]
+    asd = coef[t, 1, 1]
+    afs = coef[t, 1, 2]
+    for kq in range(k0, k1):
+        k = numba.uint64(kq)  # unsigned: no negative-index wraparound, so st[:, k] streams
+        i = ci[k]
+        j = cj[k]
+        nx, ny, nz, dist, dun, dsx, dsy, dsz = _kinematics(
+            pos[i, 0], pos[i, 1], pos[i, 2], pos[j, 0], pos[j, 1], pos[j, 2],
+            vel[i, 0], vel[i, 1], vel[i, 2], vel[j, 0], vel[j, 1], vel[j, 2],
+            omg[i, 0], omg[i, 1], omg[i, 2], omg[j, 0], omg[j, 1], omg[j, 2], lever[k], dt)
+        fo = st[0, k]
+        gx, gy, gz = _tangential(st[1, k], st[2, k], st[3, k], nx, ny, nz)
+        f_n = an * dun + afn * fo
+        f_x = asd * dsx + afs * gx
+        f_y = asd * dsy + afs * gy
+        f_z = asd * dsz + afs * gz
+        # F⁺ = a_du·Δu + a_f·F + Σ aₑ·uₑ, the shear states projected like the force
+        for e in range(ns):
+            c = STATE_COLS * (e + 1)
+            ux, uy, uz = _tangential(st[c + 1, k], st[c + 2, k], st[c + 3, k], nx, ny, nz)
+            st[c + 1, k] = ux
+            st[c + 2, k] = uy
+            st[c + 3, k] = uz
+            r = 3 + PER_STATE * e
+            f_n += coef[t, 0, r] * st[c, k]
+            a = coef[t, 1, r]
+            f_x += a * ux
+            f_y += a * uy
+            f_z += a * uz
+        # uₑ⁺ = bₑ·uₑ + gₑ·(F⁺ + F) + hₑ·Δu
+        for e in range(ns):
+            c = STATE_COLS * (e + 1)
+            r = 3 + PER_STATE * e
+            st[c, k] = coef[t, 0, r + 1] * st[c, k] + coef[t, 0, r + 2] * (f_n + fo) + coef[t, 0, r + 3] * dun
+            b = coef[t, 1, r + 1]
+            g = coef[t, 1, r + 2]
+            h = coef[t, 1, r + 3]
+            st[c + 1, k] = b * st[c + 1, k] + g * (f_x + gx) + h * dsx
+            st[c + 2, k] = b * st[c + 2, k] + g * (f_y + gy) + h * dsy
+            st[c + 3, k] = b * st[c + 3, k] + g * (f_z + gz) + h * dsz
+        Fx, Fy, Fz, Dx, Dy, Dz = _forces(f_n, f_x, f_y, f_z, nx, ny, nz, dist)
+        st[0, k] = f_n
+        st[1, k] = f_x
+        st[2, k] = f_y
+        st[3, k] = f_z
+        q = kq - k0
+        o[ch, 0 * BLOCK + q] = Fx
+        o[ch, 1 * BLOCK + q] = Fy
+        o[ch, 2 * BLOCK + q] = Fz
+        o[ch, 3 * BLOCK + q] = Dx
+        o[ch, 4 * BLOCK + q] = Dy
+        o[ch, 5 * BLOCK + q] = Dz
+
+
+@numba.njit(**INLINE)
+def _forces(f_n, f_x, f_y, f_z, nx, ny, nz, dist):
+    """A contact's force on i and dist·(n × F) (scalars only). Coincident centres (zero normal)
+    transmit no force."""
+    w = 1.0 if dist > 0.0 else 0.0
+    # force on i (tension pulls i towards j); j gets the opposite
+    Fx = w * (f_n * nx + f_x)
+    Fy = w * (f_n * ny + f_y)
+    Fz = w * (f_n * nz + f_z)
+    # moments: arm_i = li·n on i, arm_j = −lj·n on j with force −F → lj·n × F; li + lj = dist
+    return Fx, Fy, Fz, dist * (ny * Fz - nz * Fy), dist * (nz * Fx - nx * Fz), dist * (nx * Fy - ny * Fx)
+
+
+@numba.njit(**INLINE)
+def _scatter(ci, cj, lever, k0, k1, o, buf, ch):
+    """Add block k0..k1's forces and moments to chunk ``ch``'s particle buffer."""
+    for k in range(k0, k1):
+        q = k - k0
+        i = ci[k]
+        j = cj[k]
+        Fx = o[ch, 0 * BLOCK + q]
+        Fy = o[ch, 1 * BLOCK + q]
+        Fz = o[ch, 2 * BLOCK + q]
+        mx = lever[k] * o[ch, 3 * BLOCK + q]
+        my = lever[k] * o[ch, 4 * BLOCK + q]
+        mz = lever[k] * o[ch, 5 * BLOCK + q]
+        buf[ch, i, 0] += Fx
+        buf[ch, i, 1] += Fy
+        buf[ch, i, 2] += Fz
+        buf[ch, i, 3] += mx
+        buf[ch, i, 4] += my
+        buf[ch, i, 5] += mz
+        buf[ch, j, 0] -= Fx
+        buf[ch, j, 1] -= Fy
+        buf[ch, j, 2] -= Fz
+        buf[ch, j, 3] += o[ch, 3 * BLOCK + q] - mx
+        buf[ch, j, 4] += o[ch, 4 * BLOCK + q] - my
+        buf[ch, j, 5] += o[ch, 5 * BLOCK + q] - mz
+
+
 @pnjit()
 def contact_forces(pos, vel, omg, lever, ci, cj, ctype, coef, st, dt, buf):
     """Update every contact's state and accumulate forces/moments into the per-chunk buffers.
 
-    ``lever`` (M) = r_i/(r_i + r_j): the contact point's share of the centre distance on i's side.
-    One-state rows (Burgers, gk:1, spring+burgers) take a straight-line path (measured a few % faster
-    than the loop over states, bench/dem3d.py); every other state count the loop."""
+    ``lever`` (M) = r_i/(r_i + r_j): the contact point's share of the centre distance on i's side;
+    ``st`` (4·(1 + S), M): one row per state component (see the module notes). Each thread chunk
+    of contacts goes in blocks of at most :data:`BLOCK` consecutive contacts of one type (a
+    contact list sorted by type, as :class:`dem3d.engine.Model3D` keeps it, makes the blocks full):
+    the block's state update, vectorised across its contacts, then its scatter into the chunk's
+    buffer (a two-pass reduction: the vector pass writes no particle data)."""
     nchunk = buf.shape[0]
     m = ci.shape[0]
+    # the blocks' forces, one row per chunk (allocated outside the parallel loop: an argument of
+    # the loop's body, which numba marks non-aliasing, so the block loops need no overlap checks)
+    o = np.empty((nchunk, 6 * BLOCK))
     for ch in prange(nchunk):
         lo = (ch * m) // nchunk
         hi = ((ch + 1) * m) // nchunk
-        for k in range(lo, hi):
-            i = ci[k]
-            j = cj[k]
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
-            dz = pos[j, 2] - pos[i, 2]
-            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-            # coincident centres cannot happen in a bonded lattice; guard against 0/0 anyway
-            if dist <= 0.0:
-                continue
-            inv = 1.0 / dist
-            nx = dx * inv
-            ny = dy * inv
-            nz = dz * inv
-            li = dist * lever[k]
-            lj = dist - li
-            # velocity of each sphere's material point at the contact: v + ω × (arm)
-            vrx = vel[j, 0] - vel[i, 0] - (omg[j, 1] * lj + omg[i, 1] * li) * nz \
-                + (omg[j, 2] * lj + omg[i, 2] * li) * ny
-            vry = vel[j, 1] - vel[i, 1] - (omg[j, 2] * lj + omg[i, 2] * li) * nx \
-                + (omg[j, 0] * lj + omg[i, 0] * li) * nz
-            vrz = vel[j, 2] - vel[i, 2] - (omg[j, 0] * lj + omg[i, 0] * li) * ny \
-                + (omg[j, 1] * lj + omg[i, 1] * li) * nx
-            vn = vrx * nx + vry * ny + vrz * nz
-            dun = vn * dt
-            dsx = (vrx - vn * nx) * dt
-            dsy = (vry - vn * ny) * dt
-            dsz = (vrz - vn * nz) * dt
-            t = ctype[k]
+        k0 = lo
+        while k0 < hi:
+            t = ctype[k0]
+            end = min(hi, k0 + BLOCK)
+            k1 = k0 + 1
+            while k1 < end and ctype[k1] == t:
+                k1 += 1
             ns = int(coef[t, 0, 0])
-            fo = st[k, 0]
-            # the shear force in the current tangent plane
-            p = st[k, 1] * nx + st[k, 2] * ny + st[k, 3] * nz
-            gx = st[k, 1] - p * nx
-            gy = st[k, 2] - p * ny
-            gz = st[k, 3] - p * nz
-            an = coef[t, 0, 1]
-            asd = coef[t, 1, 1]
-            f_n = an * dun + coef[t, 0, 2] * fo
-            af = coef[t, 1, 2]
-            f_x = asd * dsx + af * gx
-            f_y = asd * dsy + af * gy
-            f_z = asd * dsz + af * gz
-            if ns == 1:
-                # F⁺ = a_du·Δu + a_f·F + a₁·u₁, u₁⁺ = b₁·u₁ + g₁·(F⁺ + F) + h₁·Δu
-                q = st[k, 5] * nx + st[k, 6] * ny + st[k, 7] * nz
-                ux = st[k, 5] - q * nx
-                uy = st[k, 6] - q * ny
-                uz = st[k, 7] - q * nz
-                un = st[k, 4]
-                f_n += coef[t, 0, 3] * un
-                a = coef[t, 1, 3]
-                f_x += a * ux
-                f_y += a * uy
-                f_z += a * uz
-                st[k, 4] = coef[t, 0, 4] * un + coef[t, 0, 5] * (f_n + fo) + coef[t, 0, 6] * dun
-                b = coef[t, 1, 4]
-                g = coef[t, 1, 5]
-                h = coef[t, 1, 6]
-                st[k, 5] = b * ux + g * (f_x + gx) + h * dsx
-                st[k, 6] = b * uy + g * (f_y + gy) + h * dsy
-                st[k, 7] = b * uz + g * (f_z + gz) + h * dsz
+            if ns == 0:
+                _spring_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch)
+            elif ns == 1:
+                _one_state_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch)
             else:
-                # F⁺ = a_du·Δu + a_f·F + Σ aₑ·uₑ, the shear states projected like the force
-                for e in range(ns):
-                    c = STATE_COLS * (e + 1)
-                    q = st[k, c + 1] * nx + st[k, c + 2] * ny + st[k, c + 3] * nz
-                    ux = st[k, c + 1] - q * nx
-                    uy = st[k, c + 2] - q * ny
-                    uz = st[k, c + 3] - q * nz
-                    st[k, c + 1] = ux
-                    st[k, c + 2] = uy
-                    st[k, c + 3] = uz
-                    r = 3 + PER_STATE * e
-                    f_n += coef[t, 0, r] * st[k, c]
-                    a = coef[t, 1, r]
-                    f_x += a * ux
-                    f_y += a * uy
-                    f_z += a * uz
-                # uₑ⁺ = bₑ·uₑ + gₑ·(F⁺ + F) + hₑ·Δu
-                for e in range(ns):
-                    c = STATE_COLS * (e + 1)
-                    r = 3 + PER_STATE * e
-                    st[k, c] = coef[t, 0, r + 1] * st[k, c] + coef[t, 0, r + 2] * (f_n + fo) \
-                        + coef[t, 0, r + 3] * dun
-                    b = coef[t, 1, r + 1]
-                    g = coef[t, 1, r + 2]
-                    h = coef[t, 1, r + 3]
-                    st[k, c + 1] = b * st[k, c + 1] + g * (f_x + gx) + h * dsx
-                    st[k, c + 2] = b * st[k, c + 2] + g * (f_y + gy) + h * dsy
-                    st[k, c + 3] = b * st[k, c + 3] + g * (f_z + gz) + h * dsz
-            st[k, 0] = f_n
-            st[k, 1] = f_x
-            st[k, 2] = f_y
-            st[k, 3] = f_z
-            # force on i (tension pulls i towards j); j gets the opposite
-            Fx = f_n * nx + f_x
-            Fy = f_n * ny + f_y
-            Fz = f_n * nz + f_z
-            # moments: arm_i = li·n on i, arm_j = −lj·n on j with force −F → lj·n × F
-            cx = ny * Fz - nz * Fy
-            cy = nz * Fx - nx * Fz
-            cz = nx * Fy - ny * Fx
-            buf[ch, i, 0] += Fx
-            buf[ch, i, 1] += Fy
-            buf[ch, i, 2] += Fz
-            buf[ch, i, 3] += li * cx
-            buf[ch, i, 4] += li * cy
-            buf[ch, i, 5] += li * cz
-            buf[ch, j, 0] -= Fx
-            buf[ch, j, 1] -= Fy
-            buf[ch, j, 2] -= Fz
-            buf[ch, j, 3] += lj * cx
-            buf[ch, j, 4] += lj * cy
-            buf[ch, j, 5] += lj * cz
+                _states_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch)
+            _scatter(ci, cj, lever, k0, k1, o, buf, ch)
+            k0 = k1
 
 
 @njit()

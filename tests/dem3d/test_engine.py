@@ -76,7 +76,7 @@ def test_state_grows_with_the_laws_and_matches_a_fresh_model():
     assert a.n_states == 0 and a.ukn.shape[1] == 0
     a.set_laws([(GeneralizedKelvin, gk4, gk4)])
     b = Model3D(s.pos, s.rad, 1000.0, s.group, s.ci, s.cj, ct, [(GeneralizedKelvin, gk4, gk4)])
-    assert a.st.shape == b.st.shape == (len(s.ci), 4 * 5)
+    assert a.st.shape == b.st.shape == (4 * 5, len(s.ci))
     wave = 1e-6 * np.sin(np.linspace(0, 2 * np.pi, 201))
     for m in (a, b):
         m.set_dt(0.5 * m.critical_dt())
