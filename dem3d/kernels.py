@@ -52,6 +52,9 @@ STATE_COLS = 4
 #: contacts per block of the contact pass: a block's forces (6 × BLOCK float64, 12 kB) stay in L1
 #: between the block's vectorised state update and its scatter into the particle buffer
 BLOCK = 256
+#: work rows per chunk of the many-state pass (:func:`_states_block`): n (3), dist, Δu_n, Δu_s (3),
+#: the old force (normal, projected shear: 4) and F⁺ as it is summed (4)
+WORK_ROWS = 16
 
 
 @numba.njit(**INLINE)
@@ -176,15 +179,22 @@ def _one_state_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, c
 
 
 @numba.njit(**INLINE)
-def _states_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch):
-    """As :func:`_spring_block` for rows of any state count (a loop over the states per contact)."""
+def _states_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch, w):
+    """As :func:`_spring_block` for rows of any state count, as a few passes over the block that
+    each vectorise: the kinematics and the force's own terms (kept in the chunk's work rows ``w``,
+    see :data:`WORK_ROWS`), then per state its projection and term of F⁺, then per state its
+    update, then the forces. The same operations in the same order as one contact at a time::
+
+        F⁺ = a_du·Δu + a_f·F + Σₑ aₑ·uₑ   (e in order; the shear states projected like the force)
+        uₑ⁺ = bₑ·uₑ + gₑ·(F⁺ + F) + hₑ·Δu
+    """
     ns = int(coef[t, 0, 0])
     an = coef[t, 0, 1]
     afn = coef[t, 0, 2]
     asd = coef[t, 1, 1]
     afs = coef[t, 1, 2]
     for kq in range(k0, k1):
-        k = numba.uint64(kq)  # unsigned: no negative-index wraparound, so st[:, k] streams
+        k = numba.uint64(kq)
         i = ci[k]
         j = cj[k]
         nx, ny, nz, dist, dun, dsx, dsy, dsz = _kinematics(
@@ -193,40 +203,73 @@ def _states_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch):
             omg[i, 0], omg[i, 1], omg[i, 2], omg[j, 0], omg[j, 1], omg[j, 2], lever[k], dt)
         fo = st[0, k]
         gx, gy, gz = _tangential(st[1, k], st[2, k], st[3, k], nx, ny, nz)
-        f_n = an * dun + afn * fo
-        f_x = asd * dsx + afs * gx
-        f_y = asd * dsy + afs * gy
-        f_z = asd * dsz + afs * gz
-        # F⁺ = a_du·Δu + a_f·F + Σ aₑ·uₑ, the shear states projected like the force
-        for e in range(ns):
-            c = STATE_COLS * (e + 1)
-            ux, uy, uz = _tangential(st[c + 1, k], st[c + 2, k], st[c + 3, k], nx, ny, nz)
+        q = kq - k0
+        w[ch, 0 * BLOCK + q] = nx
+        w[ch, 1 * BLOCK + q] = ny
+        w[ch, 2 * BLOCK + q] = nz
+        w[ch, 3 * BLOCK + q] = dist
+        w[ch, 4 * BLOCK + q] = dun
+        w[ch, 5 * BLOCK + q] = dsx
+        w[ch, 6 * BLOCK + q] = dsy
+        w[ch, 7 * BLOCK + q] = dsz
+        w[ch, 8 * BLOCK + q] = fo
+        w[ch, 9 * BLOCK + q] = gx
+        w[ch, 10 * BLOCK + q] = gy
+        w[ch, 11 * BLOCK + q] = gz
+        w[ch, 12 * BLOCK + q] = an * dun + afn * fo
+        w[ch, 13 * BLOCK + q] = asd * dsx + afs * gx
+        w[ch, 14 * BLOCK + q] = asd * dsy + afs * gy
+        w[ch, 15 * BLOCK + q] = asd * dsz + afs * gz
+    for e in range(ns):
+        c = STATE_COLS * (e + 1)
+        r = 3 + PER_STATE * e
+        a_n = coef[t, 0, r]
+        a_s = coef[t, 1, r]
+        for kq in range(k0, k1):
+            k = numba.uint64(kq)
+            q = kq - k0
+            ux, uy, uz = _tangential(st[c + 1, k], st[c + 2, k], st[c + 3, k], w[ch, 0 * BLOCK + q],
+                                     w[ch, 1 * BLOCK + q], w[ch, 2 * BLOCK + q])
             st[c + 1, k] = ux
             st[c + 2, k] = uy
             st[c + 3, k] = uz
-            r = 3 + PER_STATE * e
-            f_n += coef[t, 0, r] * st[c, k]
-            a = coef[t, 1, r]
-            f_x += a * ux
-            f_y += a * uy
-            f_z += a * uz
-        # uₑ⁺ = bₑ·uₑ + gₑ·(F⁺ + F) + hₑ·Δu
-        for e in range(ns):
-            c = STATE_COLS * (e + 1)
-            r = 3 + PER_STATE * e
-            st[c, k] = coef[t, 0, r + 1] * st[c, k] + coef[t, 0, r + 2] * (f_n + fo) + coef[t, 0, r + 3] * dun
-            b = coef[t, 1, r + 1]
-            g = coef[t, 1, r + 2]
-            h = coef[t, 1, r + 3]
-            st[c + 1, k] = b * st[c + 1, k] + g * (f_x + gx) + h * dsx
-            st[c + 2, k] = b * st[c + 2, k] + g * (f_y + gy) + h * dsy
-            st[c + 3, k] = b * st[c + 3, k] + g * (f_z + gz) + h * dsz
-        Fx, Fy, Fz, Dx, Dy, Dz = _forces(f_n, f_x, f_y, f_z, nx, ny, nz, dist)
+            w[ch, 12 * BLOCK + q] += a_n * st[c, k]
+            w[ch, 13 * BLOCK + q] += a_s * ux
+            w[ch, 14 * BLOCK + q] += a_s * uy
+            w[ch, 15 * BLOCK + q] += a_s * uz
+    for e in range(ns):
+        c = STATE_COLS * (e + 1)
+        r = 3 + PER_STATE * e
+        b_n = coef[t, 0, r + 1]
+        g_n = coef[t, 0, r + 2]
+        h_n = coef[t, 0, r + 3]
+        b_s = coef[t, 1, r + 1]
+        g_s = coef[t, 1, r + 2]
+        h_s = coef[t, 1, r + 3]
+        for kq in range(k0, k1):
+            k = numba.uint64(kq)
+            q = kq - k0
+            st[c, k] = b_n * st[c, k] + g_n * (w[ch, 12 * BLOCK + q] + w[ch, 8 * BLOCK + q]) \
+                + h_n * w[ch, 4 * BLOCK + q]
+            st[c + 1, k] = b_s * st[c + 1, k] + g_s * (w[ch, 13 * BLOCK + q] + w[ch, 9 * BLOCK + q]) \
+                + h_s * w[ch, 5 * BLOCK + q]
+            st[c + 2, k] = b_s * st[c + 2, k] + g_s * (w[ch, 14 * BLOCK + q] + w[ch, 10 * BLOCK + q]) \
+                + h_s * w[ch, 6 * BLOCK + q]
+            st[c + 3, k] = b_s * st[c + 3, k] + g_s * (w[ch, 15 * BLOCK + q] + w[ch, 11 * BLOCK + q]) \
+                + h_s * w[ch, 7 * BLOCK + q]
+    for kq in range(k0, k1):
+        k = numba.uint64(kq)
+        q = kq - k0
+        f_n = w[ch, 12 * BLOCK + q]
+        f_x = w[ch, 13 * BLOCK + q]
+        f_y = w[ch, 14 * BLOCK + q]
+        f_z = w[ch, 15 * BLOCK + q]
+        Fx, Fy, Fz, Dx, Dy, Dz = _forces(f_n, f_x, f_y, f_z, w[ch, 0 * BLOCK + q], w[ch, 1 * BLOCK + q],
+                                         w[ch, 2 * BLOCK + q], w[ch, 3 * BLOCK + q])
         st[0, k] = f_n
         st[1, k] = f_x
         st[2, k] = f_y
         st[3, k] = f_z
-        q = kq - k0
         o[ch, 0 * BLOCK + q] = Fx
         o[ch, 1 * BLOCK + q] = Fy
         o[ch, 2 * BLOCK + q] = Fz
@@ -290,6 +333,7 @@ def contact_forces(pos, vel, omg, lever, ci, cj, ctype, coef, st, dt, buf):
     # the blocks' forces, one row per chunk (allocated outside the parallel loop: an argument of
     # the loop's body, which numba marks non-aliasing, so the block loops need no overlap checks)
     o = np.empty((nchunk, 6 * BLOCK))
+    w = np.empty((nchunk, WORK_ROWS * BLOCK))
     for ch in prange(nchunk):
         lo = (ch * m) // nchunk
         hi = ((ch + 1) * m) // nchunk
@@ -306,7 +350,7 @@ def contact_forces(pos, vel, omg, lever, ci, cj, ctype, coef, st, dt, buf):
             elif ns == 1:
                 _one_state_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch)
             else:
-                _states_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch)
+                _states_block(pos, vel, omg, lever, ci, cj, st, k0, k1, dt, coef, t, o, ch, w)
             _scatter(ci, cj, lever, k0, k1, o, buf, ch)
             k0 = k1
 
