@@ -55,24 +55,34 @@ def lattice_model(n_target, threads, law="burgers", plates=True):
 
 #: the commit whose kernel is the reference (dem3d/engine.py before the shared recurrence and the split)
 REF_COMMIT = "12b76cbf696a9d6ddefaadee41d7b3c7b58b3b0e"
+#: the kernel before the blocked, vectorised contact pass (state rows per component; main at 1604565)
+PREV_COMMIT = "16045657d56760d5ad2bb2c7a66a6953ebd6da54"
 REPO = Path(__file__).resolve().parents[1]
+#: the engine's files a reference needs (those that exist at its commit), besides dem3d/contacts/
+ENGINE_FILES = ("engine.py", "kernels.py", "drivers.py", "walls.py", "clumps.py")
 
 
 def load_reference(commit=REF_COMMIT):
-    """The previous engine as the package ``_ref_dem3d`` (engine + contacts), extracted once from git
-    into the temp folder (its numba cache stays there); None where git or the commit is missing."""
+    """The engine of ``commit`` as the package ``_ref_dem3d_<commit>`` (engine and the modules it
+    imports, contacts), extracted once from git into the temp folder (its numba cache stays there);
+    None where git or the commit is missing."""
     import importlib
     import subprocess
     import tempfile
 
+    name = f"_ref_dem3d_{commit[:12]}"
     root = Path(tempfile.gettempdir()) / f"asphalt_dem_ref3d_{commit[:12]}"
-    pkg = root / "_ref_dem3d"
+    pkg = root / name
     if not (pkg / "engine.py").exists():
         try:
-            names = subprocess.run(["git", "-C", str(REPO), "ls-tree", "--name-only", commit, "dem3d/contacts/"],
-                                   capture_output=True, text=True, check=True).stdout.split()
+            def ls(folder):
+                return subprocess.run(["git", "-C", str(REPO), "ls-tree", "--name-only", commit, folder],
+                                      capture_output=True, text=True, check=True).stdout.split()
+
+            names = [n for n in ls("dem3d/contacts/") if n.endswith(".py")]
+            names += [f"dem3d/{f}" for f in ENGINE_FILES if f"dem3d/{f}" in ls("dem3d/")]
             (pkg / "contacts").mkdir(parents=True, exist_ok=True)
-            for path in ["dem3d/engine.py"] + [n for n in names if n.endswith(".py")]:
+            for path in names:
                 text = subprocess.run(["git", "-C", str(REPO), "show", f"{commit}:{path}"], capture_output=True,
                                       text=True, check=True).stdout
                 (pkg / path.replace("dem3d/", "", 1)).write_text(text)
@@ -81,7 +91,7 @@ def load_reference(commit=REF_COMMIT):
             return None
     if str(root) not in sys.path:
         sys.path.insert(0, str(root))
-    return importlib.import_module("_ref_dem3d.engine"), importlib.import_module("_ref_dem3d.contacts")
+    return importlib.import_module(f"{name}.engine"), importlib.import_module(f"{name}.contacts")
 
 
 class RefModel:
@@ -198,10 +208,12 @@ def _open_lammps():
         return None, None
 
 
-def case_lammps(side, steps, repeats):
+def case_lammps(side, steps, repeats, references=()):
     """LAMMPS gran/hooke/history (periodic 22³ simple-cubic lattice of just-touching spheres, nve/sphere,
     one process, one thread) against dem3d's linear and Burgers contacts on the same lattice (free
-    spheres, not periodic: 3·22²·21 bonds), per CPU second, interleaved. None without lammps."""
+    spheres, not periodic: 3·22²·21 bonds), per CPU second, interleaved; ``references`` = [(label,
+    engine)]: the same two dem3d runs on earlier engines (:func:`load_reference`), in the same rounds.
+    None without lammps."""
     lm, L = _open_lammps()
     if L is None:
         return None
@@ -234,28 +246,45 @@ def case_lammps(side, steps, repeats):
                     [(Lw, p, p)], threads=1)
         m.set_dt(dt)
         m.vel[:] = rng.normal(size=m.vel.shape) * 1e-4
+        v0 = m.vel.copy()
         m.run_free(10)
         ms[law] = m
-    tc = {"lammps": [], "linear": [], "burgers": []}
-    tw = {"lammps": [], "linear": [], "burgers": []}
+        for label, ref in references:
+            r = RefModel(m, law, ref)
+            r.m.vel[:] = v0
+            r.run(np.zeros(11), 1)
+            ms[f"{law}_{label}"] = r.m
+    wave = np.zeros(steps + 1)
+    names = ["lammps"] + list(ms)
+    tc = {k: [] for k in names}
+    tw = {k: [] for k in names}
     for rep in range(repeats):
-        for which in (("lammps", "linear", "burgers") if rep % 2 == 0 else ("burgers", "linear", "lammps")):
+        for which in (names if rep % 2 == 0 else names[::-1]):
             if which == "lammps":
                 w, c, _ = _timed(lambda: L.command(f"run {steps} pre no post no"))
             else:
-                w, c, _ = _timed(lambda: ms[which].run_free(steps))
+                w, c, _ = _timed(lambda: ms[which].run(wave, 1))
             tc[which].append(c)
             tw[which].append(w)
     L.close()
     rates = {k: ((ncon if k == "lammps" else ms[k].n_contacts) * steps / np.median(tc[k])) for k in tc}
     spread = {k: _stats(tc[k])[1] for k in tc}
+    # per repeat, dem3d's CPU time against the reference's of the same round (median of the ratios)
+    vs_ref = {k: float(np.median(np.array(tc[k]) / np.array(tc[k.split("_")[0]]))) for k in ms if "_" in k}
     out = dict(lammps_version=str(version), lattice=f"{side}^3 sc",
                steps=steps, repeats=repeats, lammps_atoms=int(nat), lammps_contacts=ncon,
                dem3d_contacts=ms["linear"].n_contacts,
                contact_updates_per_cpu_s={k: float(v) for k, v in rates.items()},
                spread_pct=spread,
-               dem3d_over_lammps={k: float(rates[k] / rates["lammps"]) for k in ("linear", "burgers")})
+               dem3d_over_lammps={k: float(rates[k] / rates["lammps"]) for k in ms},
+               new_over_reference_cpu=vs_ref, references={lab: c for lab, c in references_commits(references)})
     return out
+
+
+def references_commits(references):
+    """(label, commit) of each reference engine (from its package name)."""
+    for label, (engine, _) in references:
+        yield label, engine.__name__.split(".")[0].replace("_ref_dem3d_", "")
 
 
 def case_numpy_reference(n, steps):
@@ -306,24 +335,31 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=None, help="interleaved repeats per pair (default 5, quick 2)")
     ap.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS reference even when importable")
     ap.add_argument("--no-dsr", action="store_true", help="skip the DSR sweep case")
+    ap.add_argument("--lammps-only", action="store_true",
+                    help="only the LAMMPS case (with the reference and previous engines in its rounds)")
     ap.add_argument("--convergence", action="store_true",
                     help="also: DSR error at three particle sizes, Burgers vs compliance-linear, scaling check")
     ap.add_argument("--trends", default=None, metavar="PNG",
                     help="also: limestone / crumb-rubber trend sweeps, picture to PNG")
     a = ap.parse_args(argv)
     R = a.repeats or (2 if a.quick else 5)
+    load0 = os.getloadavg()
     reference = load_reference()
     if reference is None:
         print(f"old/new pairs skipped: git cannot show the reference commit {REF_COMMIT[:12]} here")
+    prev = load_reference(PREV_COMMIT)
+    refs = [(lab, r) for lab, r in (("ref", reference), ("prev", prev)) if r is not None]
     cases = []
     lam = None
-    if a.quick:
+    if a.lammps_only:
+        lam = case_lammps(22, 100 if a.quick else 500, R, refs)
+    elif a.quick:
         if reference:
             cases += case_old_new(10000, 100, "burgers", R, reference)
         cases += case_threads(10000, 100, R)
         cases.append(case_numpy_reference(10000, 10))
         if not a.no_lammps:
-            lam = case_lammps(22, 100, R)
+            lam = case_lammps(22, 100, R, refs)
         if not a.no_dsr:
             cases.append(case_dsr(0.5, [1.0, 10.0], None))
     else:
@@ -335,7 +371,7 @@ def main(argv=None):
         cases += case_threads(50000, 100, R)
         cases.append(case_numpy_reference(10000, 50))
         if not a.no_lammps:
-            lam = case_lammps(22, 500, R)
+            lam = case_lammps(22, 500, R, refs)
         if not a.no_dsr:
             cases.append(case_dsr(0.222, [0.01, 0.1, 1.0, 10.0], None))
     hdr = (f"{'case':34s} {'particles':>9s} {'contacts':>9s} {'steps':>6s} {'wall s':>7s} {'upd/s':>9s} "
@@ -357,16 +393,27 @@ def main(argv=None):
         if "max_G_star_error_pct" in c:
             print(f"{c['name']}: max |G*| error {c['max_G_star_error_pct']:.2f} %, max δ error "
                   f"{c['max_phase_error_deg']:.2f}° vs the macroscopic Burgers model")
-    result = {"cases": cases}
+    load1 = os.getloadavg()
+    result = {"cases": cases, "load_average_1_5_15min": {"start": list(load0), "end": list(load1)}}
     if lam is not None:
         r = lam["contact_updates_per_cpu_s"]
-        print(f"LAMMPS {lam['lattice']} gran/hooke/history: {r['lammps']:.3g} contact updates per CPU-s "
-              f"({lam['lammps_contacts']} contacts); dem3d linear {r['linear']:.3g} "
-              f"({lam['dem3d_over_lammps']['linear']:.2f}x), burgers {r['burgers']:.3g} "
-              f"({lam['dem3d_over_lammps']['burgers']:.2f}x); spread % {lam['spread_pct']}")
+        print(f"LAMMPS {lam['lattice']} gran/hooke/history ({lam['repeats']} interleaved repeats of "
+              f"{lam['steps']} steps, medians): {r['lammps']:.3g} contact updates per CPU-s "
+              f"({lam['lammps_contacts']} contacts, spread {lam['spread_pct']['lammps']:.0f} %)")
+        for k in r:
+            if k == "lammps":
+                continue
+            law, _, lab = k.partition("_")
+            eng = f"{lab} engine {lam['references'][lab][:7]}" if lab else "this engine"
+            extra = (f", this engine / it {lam["new_over_reference_cpu"][k]:.2f}x (per-round CPU)"
+                     if lab else "")
+            print(f"  dem3d {law:8s} {eng:22s} {r[k]:.3g} ({lam['dem3d_over_lammps'][k]:.2f}x LAMMPS, spread "
+                  f"{lam['spread_pct'][k]:.0f} %){extra}")
         result["lammps"] = lam
     elif not a.no_lammps:
         print("LAMMPS reference skipped: the lammps module is not importable (pip install lammps mpich)")
+    print(f"load average (1, 5, 15 min) at start {load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f}, end "
+          f"{load1[0]:.1f} {load1[1]:.1f} {load1[2]:.1f} ({os.cpu_count()} cores, shared)")
     if a.convergence:
         from dem3d import studies
 
