@@ -405,7 +405,7 @@ def main(argv=None):
                 continue
             law, _, lab = k.partition("_")
             eng = f"{lab} engine {lam['references'][lab][:7]}" if lab else "this engine"
-            extra = (f", this engine / it {lam["new_over_reference_cpu"][k]:.2f}x (per-round CPU)"
+            extra = (f", this engine / it {lam['new_over_reference_cpu'][k]:.2f}x (per-round CPU)"
                      if lab else "")
             print(f"  dem3d {law:8s} {eng:22s} {r[k]:.3g} ({lam['dem3d_over_lammps'][k]:.2f}x LAMMPS, spread "
                   f"{lam['spread_pct'][k]:.0f} %){extra}")
