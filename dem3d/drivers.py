@@ -6,8 +6,10 @@ The driver takes the model's arrays as a few tuples (see :func:`run_steps`) that
 one branch per step when absent (empty arrays, zero gravity), so a plain model keeps its cost.
 
 numba's on-disk cache keys a function on its own file only: :func:`run_steps` keeps a stale copy of
-the kernels it calls from kernels.py, walls.py and clumps.py after those files change. Run with
-``ASPHALT_DEM_NO_CACHE=1`` (or touch this file) after editing them.
+the kernels it calls from kernels.py, walls.py and clumps.py after those files change (a stale copy
+of the contact kernel from before the state became one row per component, (4·(1 + S), M), reads
+the new array wrongly and can crash). Run with ``ASPHALT_DEM_NO_CACHE=1`` (or touch this file)
+after editing them.
 """
 from __future__ import annotations
 
@@ -77,7 +79,8 @@ def set_plate_spin(omg, idx, mode, rate):
 def run_steps(parts, cont, walls, body, clumps, drive, dt, nsteps, rec_a, rec_b):
     """Run ``nsteps`` steps. Tuples (all arrays but the drive's scalars):
 
-    * ``parts`` = (pos, vel, omg, rad, invm, invI, buf); ``cont`` = (ci, cj, lever, ctype, coef, st);
+    * ``parts`` = (pos, vel, omg, rad, invm, invI, buf); ``cont`` = (ci, cj, lever, ctype, coef, st),
+      ``st`` one row per state component (:mod:`dem3d.kernels`);
     * ``walls`` = (wpar, wfs, rec_wall): cylindrical walls, moved by their velocities after each
       step, ``rec_wall[s, w]`` = force and torque on wall w at step s; ``body`` = (grav, bodym): a
       body force (acceleration, the mass it acts on, 0 for plates); ``clumps`` = (cl_start, cl_mem,
