@@ -23,8 +23,18 @@ x⁽ⁿ⁺¹⁾ = x⁽ⁿ⁾ + Δt·v⁽ⁿ⁺½⁾ (the PFC scheme). The shear 
 projected on the current tangent plane each step (small-strain tests: the rigid rotation of the
 contact frame is of the order of the strain amplitude, 1e-3, and is not otherwise tracked).
 
+The contact pass (what made it fast, bench/dem3d.py): each thread chunk of contacts goes in blocks
+of at most :data:`BLOCK` consecutive contacts of one type, so a block's coefficients are loop
+constants; the block's loop — gathers of the two spheres' data, the state update, the force and
+moment factor into a small per-chunk buffer — vectorises across contacts (4 doubles per AVX2
+register), because it has no scatter, no branch (coincident centres give a zero normal instead of
+a skip) and only unsigned contact indices (a signed index's negative-index wraparound hides the
+unit stride from LLVM); then a scalar loop adds the block's forces to the particles (the two-pass
+reduction). Zero- and one-state rows are one loop each; more states are a few passes over the
+block (kinematics, each state's term, each state's update, forces), each of which vectorises.
+
 A law that is not linear in (F, uₑ, Δu) would be the one place a branch on the law id enters
-:func:`contact_forces`; every linear law is a coefficient row.
+:func:`contact_forces` (in the block dispatch); every linear law is a coefficient row.
 """
 from __future__ import annotations
 
