@@ -130,3 +130,33 @@ def test_contact_order_does_not_change_the_run():
     # contact k of b is given contact contact_order[k] = a's contact perm[contact_order[k]]
     k_in_a = perm[b.contact_order]
     np.testing.assert_allclose(b.fn, a.fn[k_in_a], rtol=0, atol=1e-9 * np.abs(a.fn).max())
+
+
+def _has_avx2():
+    try:
+        import llvmlite.binding as ll
+
+        return bool(ll.get_host_cpu_features().get("avx2", False))
+    except Exception:  # pragma: no cover - feature query unavailable
+        return False
+
+
+@pytest.mark.skipif(not _has_avx2(), reason="the vector loops are checked where AVX2 (gathers) is available")
+def test_the_block_loops_vectorise():
+    """What made the kernel fast (bench/dem3d.py) is that LLVM vectorises the block loops across
+    contacts; a small edit (a signed contact index, a branch in the loop, a scratch array allocated
+    inside the parallel loop) silently undoes it. The compiled kernel must hold a packed square root
+    for each of its three loops that compute the kinematics (zero-state, one-state, many-state),
+    and packed gathers of the spheres' data."""
+    import re
+
+    import numba
+
+    from asphalt_dem.jit import PARALLEL
+
+    fresh = numba.njit(**{**PARALLEL, "cache": False})(contact_forces.py_func)  # cached code hides its asm
+    m = _model(_interleaved)
+    fresh(m.pos, m.vel, m.omg, m.lever, m.ci, m.cj, m.ctype, m.coef, m.st, m.dt, m.buf)
+    asm = fresh.inspect_asm(fresh.signatures[0])
+    assert len(re.findall(r"\bv?sqrtpd\b", asm)) >= 3
+    assert len(re.findall(r"\bvgatherq?[dq]pd\b", asm)) >= 3 * 18
