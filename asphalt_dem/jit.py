@@ -7,7 +7,27 @@ keeps the test suite and CLI start-up from recompiling on every process. Set
 """
 import os
 
-import numba
+# One OpenMP policy for every parallel kernel of the package (both DEMs), set here because every kernel
+# module imports this one, before numba's threading layer starts libgomp (libgomp reads these variables
+# once, when it is loaded). Only defaults: whatever the environment already says wins.
+#
+# Waiting: a short spin, then sleep (GOMP_SPINCOUNT=10000, ~0.1 ms). libgomp's default spins ~300,000
+# times (milliseconds): on a shared machine a spinning thread whose partner was descheduled made a 2-thread
+# step of either DEM several times slower than one thread (3D: 0.09x at load 15 on 2 cores). Purely passive
+# waiting (OMP_WAIT_POLICY=PASSIVE, a futex sleep) pays a wake-up of tens of microseconds at each of the
+# two parallel regions of a step. The short spin rides out the gap between a step's two regions and the
+# threads' imbalance, and bounds what a wait can waste (bench/dem2d.py --wait-policies measures the three;
+# docs/dem2d.md "Performance"). Set OMP_WAIT_POLICY=PASSIVE where the cores are busy with other jobs.
+#
+# Binding: none. OMP_PROC_BIND=true (dem2d's default until 2026-12-16) pins the thread that starts a
+# parallel region to the first CPU of the process's mask: every process running a kernel (dask workers,
+# several users' runs) then shared CPU 0 while the other cores idled (checked with os.sched_getaffinity
+# after one step: {0} with binding, {0, 1} without). On a dedicated machine OMP_PROC_BIND=true may steady
+# a two-thread run; set it in the environment there.
+if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
+    os.environ["GOMP_SPINCOUNT"] = "10000"
+
+import numba  # noqa: E402
 
 CACHE = os.environ.get("ASPHALT_DEM_NO_CACHE", "0") != "1"
 

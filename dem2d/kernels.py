@@ -13,32 +13,13 @@ clears only those entries of its buffer (the others stay zero; skipping them cha
 parallel runs differ only in the order of these sums (round-off).
 """
 import math
-import os
 
-# How an idle OpenMP thread waits for the next parallel region (each step has two). libgomp's default
-# spins ~300,000 times (milliseconds): on an oversubscribed machine a spinning thread whose partner was
-# descheduled made a 2-thread step 5-10x slower than one thread. Purely passive waiting (futex sleep)
-# costs a wake-up of tens of microseconds per region: on a quiet machine it held 10,000 disks at 1.3x on
-# two threads. A short spin (GOMP_SPINCOUNT=10000, ~0.1-0.2 ms here) bridges the gap between the two
-# regions of a step and the threads' load imbalance, then sleeps (docs/dem2d.md, "Performance"; 3000 spins
-# were too short to ride out the host's hiccups, 10k disks then ran at 60 instead of 95 M updates/s).
-# Only a default: OMP_WAIT_POLICY or GOMP_SPINCOUNT in the environment win (OMP_WAIT_POLICY=PASSIVE on a
-# machine whose cores are busy with other jobs); no effect once OpenMP has started in the process.
-if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
-    os.environ["GOMP_SPINCOUNT"] = "10000"
-# Threads bound to cores (libgomp: thread k on CPU k of the process's mask, the Python thread on the
-# first). Unbound, the guest scheduler now and then put both threads on one vCPU, where a spinning thread
-# waits for the one it shares the core with: 10k disks on 2 threads swung between 50 and 100 M updates/s
-# from call to call; bound, 95-105. With one core busy with another job, bound spinning threads still ran
-# at the passive rate (40 vs 25 unbound). Only a default (OMP_PROC_BIND, OMP_PLACES or GOMP_CPU_AFFINITY
-# in the environment win); it pins every OpenMP team of this process, the calling thread included.
-if not any(k in os.environ for k in ("OMP_PROC_BIND", "OMP_PLACES", "GOMP_CPU_AFFINITY")):
-    os.environ["OMP_PROC_BIND"] = "true"
+# The OpenMP wait policy (a short spin, then sleep) and the absence of thread binding are set once for
+# both DEMs in asphalt_dem/jit.py, which every kernel module imports before numba starts its threads.
+import numpy as np
+from numba import prange
 
-import numpy as np  # noqa: E402
-from numba import prange  # noqa: E402
-
-from asphalt_dem.jit import njit, pnjit  # noqa: E402
+from asphalt_dem.jit import njit, pnjit
 
 from .contacts import law_step  # noqa: E402
 from .contacts.softening import soft_step  # noqa: E402

@@ -39,7 +39,6 @@ A law that is not linear in (F, uₑ, Δu) would be the one place a branch on th
 from __future__ import annotations
 
 import math
-import os
 
 import numba
 import numpy as np
@@ -48,12 +47,7 @@ from numba import prange
 from asphalt_dem.jit import INLINE, njit, pnjit
 from rheology.discrete import PER_STATE
 
-# OpenMP threads that wait at the end of a parallel region spin by default (libgomp); on a shared
-# machine a spinning thread takes the core its partner needs, and the two barriers per step then
-# cost more than the step (measured, 10k spheres, load average 15 on 2 cores: two threads 0.09x of
-# one with spinning, not slower than one thread with passive waiting; bench/dem3d.py). Passive
-# waiting unless the user chose a policy; it must be set before numba starts its thread pool.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# OpenMP wait policy: asphalt_dem/jit.py (one for both DEMs).
 
 #: contact state columns per internal state (normal + three shear components)
 STATE_COLS = 4
