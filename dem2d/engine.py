@@ -16,6 +16,7 @@ import numba
 
 from . import kernels as K
 from . import params as prm
+from .contacts import core
 
 PHASE_NAMES = {1: "mortar", 2: "aggregate", 3: "rap"}
 
@@ -157,8 +158,9 @@ class System:
         self.kw = float(self.params.get("plate", {}).get("stiffness_factor", 2.0)) * float(kn.max())
         ksum = np.zeros(self.N)
         krot = np.zeros(self.N)
+        kc = np.where(P[self.ccls, 20] < 1e200, P[self.ccls, 10], 0.0)  # hard cores (contacts/core.py)
         for a in (self.ci, self.cj):
-            np.add.at(ksum, a, kn + ks)
+            np.add.at(ksum, a, kn + ks + kc)
             np.add.at(krot, a, ks * self.rad[a] ** 2)
         ksum += 2 * self.kw * 1.4  # a disk may touch a plate (normal + plate shear)
         krot += 2 * 0.4 * self.kw * self.rad ** 2
@@ -288,6 +290,11 @@ class System:
             stored += s
         coh = self.cohesive_stored()
         stored += coh
+        h = self.P[q, 20]  # hard cores of bonded contacts (contacts/core.py)
+        if np.any(bonded & (h < 1e200)):
+            ov = self.rad[self.ci] + self.rad[self.cj] - np.hypot(*(self.pos[self.cj] - self.pos[self.ci]).T)
+            rmin = np.minimum(self.rad[self.ci], self.rad[self.cj])
+            stored += np.where(bonded & (h < 1e200), core.stored(ov, rmin, np.where(h < 1e200, h, 0.0), self.P[q, 10]), 0.0)
         kel = self.P[q, 10]
         ksl = self.P[q, 11]
         fr = (self.cflag == 0) & act

@@ -103,6 +103,8 @@ def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, 
                 q = ccls[c]
                 fn0 = fn[c]
                 fs0 = fs[c]
+                fc0 = 0.0
+                fc1 = 0.0
                 if fl == 1:
                     fn1, ukn1 = law_step(fn0, ukn[c], dun, P[q, 0], P[q, 1], P[q, 2], P[q, 3], P[q, 4])
                     fs1, uks1 = law_step(fs0, uks[c], dus, P[q, 5], P[q, 6], P[q, 7], P[q, 8], P[q, 9])
@@ -136,7 +138,16 @@ def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, 
                         mode = 1  # tensile
                     elif abs(fs1) > P[q, 14]:
                         mode = 2  # shear
+                    if P[q, 20] < 1e200:  # the hard core in parallel (contacts/core.py): elastic beyond h·r_min
+                        rmn = rad[i] if rad[i] < rad[j] else rad[j]
+                        ovc = rad[i] + rad[j] - d - P[q, 20] * rmn
+                        if ovc > 0.0:
+                            fc1 = P[q, 10] * ovc
+                        if ovc - dun > 0.0:
+                            fc0 = P[q, 10] * (ovc - dun)
                     if mode > 0:
+                        fn1 += fc1  # the frictional contact takes over the whole force
+                        fc1 = 0.0
                         cflag[c] = 0
                         brk_t[c] = t
                         brk_mode[c] = mode
@@ -173,11 +184,11 @@ def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, 
                             fs1 = cap
                         elif fs1 < -cap:
                             fs1 = -cap
-                wc += 0.5 * (fn0 + fn1) * dun + 0.5 * (fs0 + fs1) * dus
-                fn[c] = fn1
+                wc += 0.5 * (fn0 + fn1 + fc0 + fc1) * dun + 0.5 * (fs0 + fs1) * dus
+                fn[c] = fn1  # (a bonded contact keeps its law's force; the core's follows from the geometry)
                 fs[c] = fs1
-                fx = -fn1 * nx + fs1 * tx  # force on i
-                fy = -fn1 * ny + fs1 * ty
+                fx = -(fn1 + fc1) * nx + fs1 * tx  # force on i
+                fy = -(fn1 + fc1) * ny + fs1 * ty
                 fbuf[k, i, 0] += fx
                 fbuf[k, i, 1] += fy
                 fbuf[k, i, 2] += rad[i] * fs1

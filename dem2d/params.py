@@ -36,8 +36,9 @@ from . import contacts
 
 CLASSES = ("agg_same", "rap_same", "agg_agg", "agg_rap", "rap_rap", "mortar", "agg_mortar", "rap_mortar")
 CLASS_ID = {c: i for i, c in enumerate(CLASSES)}
-NCOL = 20  # class-table columns: 0-4 normal law, 5-9 shear law, 10 kn_fric, 11 ks_fric, 12 mu, 13 Tn, 14 Ts,
-# 15-19 the softening bond (contacts/softening.py: shape, δcn, δcs, mixed-mode exponent, κ_end; 15 = 0: brittle)
+NCOL = 21  # class-table columns: 0-4 normal law, 5-9 shear law, 10 kn_fric, 11 ks_fric, 12 mu, 13 Tn, 14 Ts,
+# 15-19 the softening bond (contacts/softening.py: shape, δcn, δcs, mixed-mode exponent, κ_end; 15 = 0: brittle),
+# 20 the hard core's overlap fraction (contacts/core.py; 1e300: none)
 
 
 def class_of(pi, pj, same_grain):
@@ -239,6 +240,8 @@ def validate(d, path):
                 c[k] = x  # "inf" (as summary.json writes an unbreakable bond) becomes the number
         _num(c.get("friction", 0.0), f"classes.{name}.friction", path, positive=False)
         _check_softening(c, name, path)
+        if "core_overlap_fraction" in c:
+            _num(c["core_overlap_fraction"], f"classes.{name}.core_overlap_fraction", path, allow_inf=True)
     for ph, v in d.get("density_kg_m3", {}).items():
         _num(v, f"density_kg_m3.{ph}", path)
     dmp = _num(d.get("damping", 0.0), "damping", path, positive=False)
@@ -414,6 +417,7 @@ def build_table(d, used, dt, thickness_m, r_bond_m, time_scale=1.0, rap_pct=0.0)
         P[i, 14] = float(c.get("shear_strength_Pa", math.inf)) * area
         if c.get("softening", "none") != "none":
             _soft_columns(P[i], d, name, r_bond_m[i], thickness_m, rap_pct)
+        P[i, 20] = float(c.get("core_overlap_fraction", math.inf))  # the hard core (contacts/core.py)
         elems[i, 0:4] = law.elements(p, "n")
         elems[i, 4:8] = law.elements(p, "s")
         kdt[i] = (kn_el, ks_el)

@@ -202,3 +202,53 @@ def test_fhwa_points_scatter_matches_the_data_readme():
         assert st[k]["scatter_peak_load_pct"] == pytest.approx(v, abs=0.06), k
     assert st[(1, 0)]["its_MPa"] == pytest.approx(1.30, abs=0.006)
     assert 11000 < st[(1, 0)]["fracture_energy_J_m2"] < 14000
+
+
+# ------------------------------------------------------------------------------- the mortar's hard core
+def _creep_two_disk(core, F0, t_end, record_until=None):
+    """Disk 1 pushed onto the fixed disk 0 by F0 (Burgers mortar contact, ± a hard core); overlaps by time."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from dem2d_testutil import BURGERS, two_disk
+
+    lawp = dict(BURGERS, **({"core_overlap_fraction": core} if core is not None else {}))
+    s = two_disk(lawp, damping=0.7)
+    s.fix([0])
+    s.fext[1, 0] = -F0
+    ts, us = [], []
+    while s.time < t_end:
+        s.step(200)
+        ts.append(s.time)
+        us.append(s.pos0[1, 0] - s.pos[1, 0])
+    return s, np.array(ts), np.array(us)
+
+
+def test_hard_core_stops_the_creep_at_its_closed_form_limit():
+    """Constant compression on a bonded Burgers contact: without a core the overlap creeps without bound
+    (t/Cm); with core_overlap_fraction h it tends to h·r + F/k (k the law's instantaneous stiffness Km: the
+    law relaxes to zero force at constant overlap and the core carries F)."""
+    from dem2d.contacts import core
+    from dem2d_testutil import BURGERS
+
+    r, h, F0 = 1e-3, 0.1, 50.0
+    k = BURGERS["Kmn"]
+    lim = core.creep_limit(F0, r, h, k)
+    s1, t1, u1 = _creep_two_disk(h, F0, 3.0)
+    s0, t0, u0 = _creep_two_disk(None, F0, 1.2)  # (it reaches the blow-up bound, half a radius, at ~1.4 s)
+    assert abs(u1[-1] - lim) < 0.05 * (F0 / k), (u1[-1], lim)
+    # … at the closed-form rate: the slowest pole of the Burgers law with the core in parallel
+    rate = core.creep_rates(BURGERS["Kmn"], BURGERS["Cmn"], BURGERS["Kkn"], BURGERS["Ckn"], k)[0]
+    w = (t1 > 1.5) & (t1 < 3.0)
+    slope = np.polyfit(t1[w], np.log(lim - u1[w]), 1)[0]
+    assert abs(slope / rate - 1) < 0.03, (slope, rate)
+    assert u0[-1] > 3 * lim  # the plain Burgers contact keeps flowing
+    # the core is inert below its threshold: the same path until the overlap first reaches h·r
+    # (the time steps differ: the core enters the critical step, so compare at equal times by interpolation)
+    m = t1 < t1[np.argmax(u1 > h * r)]
+    assert m.sum() > 10
+    assert np.allclose(np.interp(t1[m], t0, u0), u1[m], rtol=2e-3, atol=1e-3 * h * r)
+    # the energy budget closes with the core's stored energy counted
+    e = s1.energies()
+    assert abs(e["residual_J"]) < 1e-3 * e["external_work_J"], e
+    assert e["strain_energy_J"] >= float(core.stored(u1[-1], r, h, k)) * (1 - 1e-6)
