@@ -34,6 +34,10 @@ from asphalt_dem.fileio import write_json
 #: make_section's default: the coarse aggregate's area share is 0.84 × its mass share of the aggregate
 AGGREGATE_VOLUME_SHARE = 0.84
 
+#: make_section's default rule caps the coarse area share here; it packs up to AGGREGATE_MAX_PCT when asked
+MAKE_SECTION_CAP_PCT = 65.0
+AGGREGATE_MAX_PCT = 70.0
+
 #: the IDEAL-CT stand-in (docs/itt_vs_lab.md)
 DEFAULTS = dict(diameter_mm=100.0, thickness_mm=62.0, disk_mm=0.8, min_grain_mm=2.36, pixel_mm=0.2,
                 void_pct=7.0, rap_pct=0.0)
@@ -101,9 +105,13 @@ def synth_specimen(gradation, seed, *, diameter_mm=DEFAULTS["diameter_mm"], thic
     from imaging.pipeline import process_image
     from imaging.synth import make_section
 
+    agg = aggregate_area_pct(gradation, min_grain_mm)
     sec = make_section(diameter_mm=float(diameter_mm), pixel_mm=float(pixel_mm), rap_pct=float(rap_pct),
                        seed=int(seed), gradation=gradation, void_pct=float(void_pct), lighting=False,
-                       noise=False, min_grain_mm=float(min_grain_mm))
+                       noise=False, min_grain_mm=float(min_grain_mm),
+                       # make_section's own rule caps the coarse area at 65 %; above it (an SMA's stone
+                       # skeleton) the gradation's share is asked for explicitly, up to make_section's 70 %
+                       aggregate_pct=agg if agg > MAKE_SECTION_CAP_PCT else None)
     res = process_image(sec.labels, labels=True, pixel_mm=float(pixel_mm), disk_mm=float(disk_mm),
                         thickness_mm=float(thickness_mm))
     sp = res.specimen
@@ -119,6 +127,14 @@ def synth_specimen(gradation, seed, *, diameter_mm=DEFAULTS["diameter_mm"], thic
         "synth_area_fractions_json": np.asarray(json.dumps(sec.area_fractions())),
     })
     return sp
+
+
+def aggregate_area_pct(gradation, min_grain_mm=DEFAULTS["min_grain_mm"]):
+    """The coarse aggregate's area share (%) a section of ``gradation`` is drawn with: AGGREGATE_VOLUME_SHARE ×
+    the mass percent retained on ``min_grain_mm``, capped at AGGREGATE_MAX_PCT (make_section's packing limit)."""
+    from imaging.synth import _passing_at
+
+    return min(AGGREGATE_VOLUME_SHARE * (100.0 - _passing_at(gradation, float(min_grain_mm))), AGGREGATE_MAX_PCT)
 
 
 def synth_specimens(gradation, seeds, out_dir, *, prefix="section", names=None, source="", **kw):

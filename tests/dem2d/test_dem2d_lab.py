@@ -61,6 +61,10 @@ def test_gradation_to_specimen_reproduces_coarse_fraction(two_specimens):
         assert abs(r["specimen"] - r["gradation"]) < 5.0, (path.name, r)
         c = cf["coarse_retained_pct"]["4.75"]
         assert abs(c["specimen"] - c["gradation"]) < 10.0, (path.name, c)
+    # the gap grading asks for more coarse area (0.84 × 81 % = 68 %) than make_section's default rule gives
+    # (capped at 65 %, i.e. 77 % retained): the section gets the gradation's share, within 2 points
+    r = coarse_fraction(load_specimen(two_specimens[2]), GAP)["retained_pct"]
+    assert abs(r["specimen"] - r["gradation"]) < 2.0, r
     # the two are told apart (the bound above is well inside their difference)
     a = coarse_fraction(load_specimen(two_specimens[2]), GAP)["coarse_retained_pct"]["4.75"]["specimen"]
     b = coarse_fraction(load_specimen(two_specimens[1]), DENSE)["coarse_retained_pct"]["4.75"]["specimen"]
