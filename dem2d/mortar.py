@@ -30,6 +30,12 @@ from asphalt_dem.measurements import Sweep
 
 #: classes that carry the mortar's Burgers elements (rap_mortar keeps its own aged film)
 MORTAR_CLASSES = ("mortar", "agg_mortar")
+#: the mortar's compressive hard core (dem2d/contacts/core.py): a bonded mortar-bearing contact compressed
+#: beyond this fraction of the smaller radius (10 % strain of the 2r mortar bridge, where the sand of the
+#: fine-aggregate matrix locks) carries the extra overlap elastically. Without it the binder-derived Burgers
+#: mortar of the soft lane 3/4 binders flows under the IDEAL-CT's loading strips to 0.39-0.45 radii of
+#: overlap at the calibrated factors (the blow-up bound is 0.5; docs/itt_vs_lab.md)
+HARD_CORE = 0.2
 BINDER_POISSON = 0.5
 CONTACT_POISSON = 0.25
 
@@ -91,15 +97,17 @@ def mortar_contacts(burgers_G, factor=1.0, *, binder_poisson=BINDER_POISSON, con
     return out
 
 
-def with_mortar(params, contacts, *, classes=MORTAR_CLASSES, note=""):
+def with_mortar(params, contacts, *, classes=MORTAR_CLASSES, note="", core=HARD_CORE):
     """A copy of a dem2d parameter set whose mortar-bearing classes carry ``contacts`` (their series spring,
-    strengths and frictions are kept)."""
+    strengths and frictions are kept) and, unless ``core`` is None, the hard core ``core_overlap_fraction``."""
     out = copy.deepcopy(params)
     for c in classes:
         if c not in out["classes"]:
             raise InputError(f"the parameter set has no class '{c}'", field=f"classes.{c}",
                              fix="start from a full parameter set (e.g. the sheng2020 preset)")
         out["classes"][c].update({k: float(v) for k, v in contacts.items()})
+        if core is not None:
+            out["classes"][c]["core_overlap_fraction"] = float(core)
     if note:
         out["provenance"] = note
     return out

@@ -47,6 +47,14 @@ RATE_MM_MIN = 50.0
 MORTAR_FACTOR0 = 40.0
 STRENGTH0 = 2.3
 ITT_OPTIONS = {"steps_to_reference": 10000}
+#: the runs go this factor beyond diagnose.dem's ITT travel (max(1.15 × the last measured point, 2 × the
+#: peak's)), so a softened model that peaks late still shows its drop to 65 % (a run stops once it is there)
+TRAVEL_FACTOR = 1.3
+#: start of the softening step (from a scan of lane 1 STOA, docs/itt_vs_lab.md): the base's stiffness, its
+#: strength × SOFT_STRENGTH0 (a softening bond carries load past its onset, so the peak comes at a lower
+#: strength) and G_f = SOFT_RATIO0 × the snap-back minimum (diagnose.dem's softening_ratio; 1 = brittle)
+SOFT_STRENGTH0 = 0.8
+SOFT_RATIO0 = 20.0
 
 
 def log(msg):
@@ -137,6 +145,7 @@ def pooled_itt(dataset, itt_options):
             s = ITT.settings(self, ms)
             key = tuple((c, _round(ms.conditions.get(c, math.nan))) for c in dataset.condition_names)
             s["stop_fraction"], s["max_travel_fraction"] = self.by_group[key]
+            s["max_travel_fraction"] = round(s["max_travel_fraction"] * TRAVEL_FACTOR, 6)
             s["source"] = ""  # not part of what runs
             return s
 
@@ -297,6 +306,10 @@ def main(argv=None):
                          "lab's travel beyond the peak to 65 %% in the section frame, σ_t the calibrated mortar strength)")
     ap.add_argument("--softening-iter", type=int, default=0,
                     help="LM iterations refitting stiffness and strength with softening bonds (0: keep the base's)")
+    ap.add_argument("--softening-start", type=float, default=SOFT_RATIO0,
+                    help="start of diagnose.dem's softening_ratio (G_f / snap-back minimum) in the softening step")
+    ap.add_argument("--softening-strength", type=float, default=SOFT_STRENGTH0,
+                    help="the softening step starts at the base's strength × this")
     ap.add_argument("--no-size-effect", action="store_true")
     ap.add_argument("--pav40", action=argparse.BooleanOptionalAction, default=False,
                     help="also run every LTOA row with the 40 h PAV binder (a sensitivity)")
@@ -411,6 +424,15 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
         for n, v in prev["theta"].items():
             if n in model.names:
                 th0[model.names.index(n)] = v
+    if "softening_ratio" in model.names and "softening_ratio" not in (prev or {}).get("theta", {}):
+        # the softening step starts at a lower strength and a stated ratio (a scan, docs/itt_vs_lab.md): from
+        # the brittle base (ratio 1) a softening bond's first difference step hardens the curve past the
+        # travel limit and gives the fit no gradient
+        th0[model.names.index("softening_ratio")] = math.log(a.softening_start)
+        if "strength" in model.names:
+            th0[model.names.index("strength")] += math.log(a.softening_strength)
+        log(f"{'+'.join(tokens)}: start softening_ratio {a.softening_start:g}, strength × {a.softening_strength:g} "
+            "of the base's")
     if soft and a.softening_iter <= 0 and prev is not None:
         # the base's factors kept: the step shows what the softening bonds alone change
         log(f"{name}: the base's factors kept (no refit)")

@@ -131,6 +131,8 @@ def test_with_mortar_sets_only_the_mortar_classes():
     assert p["classes"]["agg_mortar"]["Kn"] == base["classes"]["agg_mortar"]["Kn"]  # series spring kept
     assert p["classes"]["rap_mortar"] == base["classes"]["rap_mortar"]
     assert base["classes"]["mortar"]["Kmn"] == kmn0 != c["Kmn"]  # the input is not changed
+    assert p["classes"]["mortar"]["core_overlap_fraction"] == 0.2 and "core_overlap_fraction" not in p["classes"]["rap_mortar"]
+    assert "core_overlap_fraction" not in with_mortar(base, c, core=None)["classes"]["mortar"]
 
 
 # ------------------------------------------------------------------------------------ IDEAL-CT points
