@@ -316,29 +316,102 @@ def rescore(problem, point):
     return Point(point.theta, r, point.results, [])
 
 
+#: the start's moment matching stops once the mean log peak-load and displacement-at-peak ratios are both
+#: below this (a 2 % miss: well inside any replicate scatter and the runs' jitter)
+START_TOL = 0.02
+#: … or after this many matching steps (one run per specimen each)
+START_ITER = 5
+#: largest matching step (ln units: a factor e)
+START_MAX_STEP = 1.0
+
+
+#: the start's stiffness moment reads the measured points up to this fraction of the displacement at peak
+SLOPE_FRACTION = 0.5
+
+
+def _slope_points(ms):
+    """Indices of the measured points that carry the pre-peak slope: 0 < d ≤ SLOPE_FRACTION × d_peak (all
+    pre-peak points after the origin when none is that early; none for sparse data: origin, peak, post-peak)."""
+    d = ms.displacement_mm
+    pre = (d > 0) & (np.arange(len(d)) < ms.peak_index)
+    early = pre & (d <= SLOPE_FRACTION * ms.displacement_at_peak_mm)
+    return np.flatnonzero(early if early.any() else pre)
+
+
+def _moments(problem, pt):
+    """(mean ln P_sim/P_meas, mean ln of the pre-peak slope ratio) over the specimens of a Point: the start's
+    two robust summaries. The slope ratio is Σ F_sim / Σ F_meas over the early pre-peak points (before the
+    first bonds break the response is the contacts' own, continuous in the parameters); without pre-peak points
+    (sparse data) the displacement at peak stands in (ln d_sim/d_meas), which jumps when a run's peak switches
+    between two local maxima. Returns (moments, which): ``which`` = "slope" or "displacement_at_peak"."""
+    from .protocol import sim_at
+
+    sp = problem.ds.specimens
+    lp = np.mean([math.log(max(r["peak_load_kN"], 1e-12) / ms.peak_kN) for ms, r in zip(sp, pt.results)])
+    idx = [_slope_points(ms) for ms in sp]
+    if all(i.size for i in idx):
+        ls = np.mean([math.log(max(float(np.sum(sim_at(r, ms.displacement_mm[i]))), 1e-12)
+                               / float(np.sum(ms.load_kN[i]))) for ms, r, i in zip(sp, pt.results, idx)])
+        return np.array([lp, ls]), "slope"
+    ld = np.mean([math.log(max(r["displacement_at_peak_mm"], 1e-12) / ms.displacement_at_peak_mm)
+                  for ms, r in zip(sp, pt.results)])
+    return np.array([lp, ld]), "displacement_at_peak"
+
+
 def scaling_start(problem, model, theta0, log=None, desc="calibrate"):
-    """A start for ``stiffness`` and ``strength`` from the base run's peaks, by the ITT's scaling: the peak
-    load grows with the bond strengths (∝ strength) and the displacement at peak with strength / stiffness.
-    Returns (θ, Point at θ, Point at θ0); the start from θ0 when the scaled one is refused or no better."""
+    """A start for ``stiffness`` and ``strength``: match the mean log peak load and mean log displacement at
+    peak over the specimens, by a secant (Broyden) Newton iteration on those two moments.
+
+    The first step is the ITT's scaling (peak load ∝ strength, displacement at peak ∝ strength / stiffness:
+    the Jacobian [[0, 1], [−1, 1]] of the two moments on (ln stiffness, ln strength)); each later step uses the
+    Jacobian corrected by Broyden's rule from the runs made so far. The scaling alone is not the DEM's
+    response: measured on sheng2020 (engine-made curves with planted stiffness 0.6, strength 1.4), the peak
+    also falls as the mortar stiffens, so one scaling step lands at strength 1.84 (31 % high) and a
+    Levenberg–Marquardt fit from there stalled at stiffness 0.74, strength 1.80 (its finite-difference
+    Jacobian, step 0.1, is swamped by the runs' jitter that far from the optimum). Each matching step is one
+    run per specimen. Returns (θ, Point at θ, Point at θ0): the matched point with the lowest RSS (θ0 when
+    nothing beats it)."""
     th = np.array(theta0, float)
     names = model.names
     p0 = problem.evaluate(model, [th], desc=f"{desc}: start")[0]
     if not p0.ok or "stiffness" not in names or "strength" not in names:
         return th, p0, p0
-    lp = np.mean([math.log(ms.peak_kN / r["peak_load_kN"]) for ms, r in zip(problem.ds.specimens, p0.results)])
-    ld = np.mean([math.log(ms.displacement_at_peak_mm / max(r["displacement_at_peak_mm"], 1e-12))
-                  for ms, r in zip(problem.ds.specimens, p0.results)])
-    t = th.copy()
-    t[names.index("strength")] += lp
-    t[names.index("stiffness")] += lp - ld
+    js, jt = names.index("stiffness"), names.index("strength")
     lo, hi = model.bounds()
-    t = np.clip(t, lo, hi)
-    p1 = problem.evaluate(model, [t], desc=f"{desc}: scaled start")[0]
-    if log:
-        log(f"{desc}: scaled start {model.public(t)}: RSS {p0.rss:.4g} -> {p1.rss:.4g}")
-    if p1.ok and p1.rss < p0.rss:
-        return t, p1, p0
-    return th, p0, p0
+    cur, (m, which) = p0, _moments(problem, p0)
+    # d(moments)/d(ln stiffness, ln strength), the ITT's scaling: peak ∝ strength; the early pre-peak load ∝
+    # stiffness (or the displacement at peak ∝ strength / stiffness)
+    B = np.array([[0.0, 1.0], [1.0, 0.0]]) if which == "slope" else np.array([[0.0, 1.0], [-1.0, 1.0]])
+    best = p0
+    trail = [{"theta": model.public(th), "moments": m.tolist(), "rss": p0.rss}]
+    for it in range(START_ITER):
+        if np.max(np.abs(m)) < START_TOL:
+            break
+        try:
+            d = np.linalg.solve(B, -m)
+        except np.linalg.LinAlgError:
+            break
+        d *= min(1.0, START_MAX_STEP / max(np.max(np.abs(d)), 1e-300))
+        t = cur.theta.copy()
+        t[js] += d[0]
+        t[jt] += d[1]
+        t = np.clip(t, lo, hi)
+        pt = problem.evaluate(model, [t], desc=f"{desc}: matched start {it + 1}")[0]
+        if not pt.ok:
+            break
+        mn = _moments(problem, pt)[0]
+        dth = np.array([t[js] - cur.theta[js], t[jt] - cur.theta[jt]])
+        if float(dth @ dth) > 0:
+            B = B + np.outer(mn - m - B @ dth, dth) / float(dth @ dth)
+        trail.append({"theta": model.public(t), "moments": mn.tolist(), "rss": pt.rss})
+        if log:
+            log(f"{desc}: matched start {it + 1} {model.public(t)}: mean ln peak ratio {mn[0]:+.3f}, "
+                f"{which} {mn[1]:+.3f}, RSS {pt.rss:.4g}")
+        if pt.rss < best.rss:
+            best = pt
+        cur, m = pt, mn
+    problem.start_trail = trail
+    return best.theta.copy(), best, p0
 
 
 def _fd_thetas(model, theta):

@@ -28,7 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
-from ..ranking import BIC_MARGIN, F_ALPHA, TIE_BIC
+from ..core import Diagnosis as _RheologyDiagnosis
+from ..ranking import F_ALPHA, decide
 from . import effects as E
 from .fitting import (MAX_ITER, Point, Problem, _finite, estimate_jitter, levenberg_marquardt, load_start,
                         refresh_jacobian, rescore, scaling_start)
@@ -106,17 +107,10 @@ class DemDiagnosis:
     def start_model(self):
         return self.steps[0].model
 
-    @property
-    def missing(self):
-        return [s.accepted for s in self.steps if s.accepted]
-
-    @property
-    def final_model(self):
-        return self.steps[-1].model
-
-    @property
-    def final_error(self):
-        return self.steps[-1].error
+    # the ladder's reading is the rheology diagnose's: the accepted effects, the last step's model and error
+    missing = _RheologyDiagnosis.missing
+    final_model = _RheologyDiagnosis.final_model
+    final_error = _RheologyDiagnosis.final_error
 
     def final_params(self):
         f = self.steps[-1].fit
@@ -479,10 +473,14 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                     "no candidate could be refitted")}
             step.wall_s += time.perf_counter() - t0
             break
-        refits.sort(key=lambda x: x[2]["bic"])
-        best = refits[0][2]["bic"]
-        tied = [x for x in refits if x[2]["bic"] <= best + TIE_BIC]
-        tied.sort(key=lambda x: (x[2]["n_params"], x[2]["bic"]))
+        # the choice among the refits and the BIC gate are the rheology ladder's (diagnose.ranking.decide:
+        # lowest refit BIC; refits within TIE_BIC of it, or with the same error measures, tie and the one with
+        # fewest parameters is taken; accepted only if its BIC falls by more than BIC_MARGIN)
+        by = {x[0]: x for x in refits}
+        rows_ = [{"effect": t, "bic": ci["bic"], "delta_bic": ci["delta_bic"], "n_params": ci["n_params"],
+                  "error": ci["error"]} for t, _, ci in refits]
+        dec = decide(rows_, from_floor=False)
+        tied = [by[dec.effect]] + [by[t] for t in dec.tie]
         discr = None
         clr = [x for x in tied if "condition_level_refit" in x[2]]
         if len(clr) > 1 and len(clr) == len(tied):
@@ -497,13 +495,14 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                      f"({', '.join(sc[a[0]]['cl']['kinds'])}) its refit leaves a condition-level residual of "
                      f"{a[2]['condition_level_refit']['rss_new']:.3g} against {b[2]['condition_level_refit']['rss_new']:.3g} "
                      f"(units of the replicate scatter; the current model leaves {a[2]['condition_level_refit']['rss_cur']:.3g})")
+            if a[0] != dec.effect:  # the gate of the one told apart
+                dec = decide([r for r in rows_ if r["effect"] == a[0]], from_floor=False)
         chosen = tied[0]
-        # the evidence is read on the units the effect is tested on: the condition-level BIC on its kinds when
-        # it has that test (the pooled BIC dilutes a one-kind pattern as the pooled score did), else the pooled
-        # acceptance is the refit's own evidence over all kinds (its runs, not the linearised score)
+        # the refit's own evidence over all kinds (its runs, not the linearised score): the shared BIC gate, then
+        # the F test of its residual drop against the residual that remains (estimated variance, not a floor)
         gate = chosen[2]["delta_bic"]
-        ok = gate < -BIC_MARGIN
-        why = None if ok else f"BIC change {gate:+.1f} does not beat -{BIC_MARGIN:g}"
+        ok = dec.accepted
+        why = None if ok else dec.rejected["reason"]
         if ok and not chosen[2]["F_p"] < F_ALPHA:
             ok = False
             why = (f"BIC falls ({gate:+.1f}) but the F test of its residual drop against the residual that "

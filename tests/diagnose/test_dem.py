@@ -57,16 +57,6 @@ def start():
 
 
 @pytest.fixture(scope="module")
-def cal_start():
-    from dem2d.params import load_params
-
-    # the calibration test starts from project2026, the numbers it was designed on: from sheng2020 the
-    # planted stiffness comes back 0.73-0.74 +- 0.035 for 0.6 (3.6-4.2 SE off, measured 2026-12-16), an open
-    # point of issue 12 (the reported uncertainty is too small there), not a property this test claims
-    return load_params("project2026")
-
-
-@pytest.fixture(scope="module")
 def spec_dir(items, tmp_path_factory):
     from imaging.specimen_io import save_specimen
 
@@ -90,10 +80,18 @@ def null_set(items, start, runner, tmp_path_factory):
     return p
 
 
+#: the second planted case: other factors (a stiffer, weaker mortar than sheng2020), on four of the specimens
+PLANT2 = {"stiffness": math.log(1.5), "strength": math.log(0.75)}
+SUBSET2 = ("r0-0", "r0-1", "r40-0", "r40-1")
+
+
 @pytest.fixture(scope="module")
-def cal_set(items, cal_start, runner, tmp_path_factory):
-    p = tmp_path_factory.mktemp("cal") / "curves.csv"
-    _make(items, cal_start, runner, p)
+def cal2_set(items, start, runner, tmp_path_factory):
+    p = tmp_path_factory.mktemp("cal2") / "curves.csv"
+    from diagnose.dem import make_itt_set
+
+    make_itt_set([it for it in items if it[0] in SUBSET2], start, runner, tokens=["stiffness", "strength"],
+                 values=PLANT2, scatter=0.02, seed=2, path=p)
     return p
 
 
@@ -105,36 +103,50 @@ def rap_set(items, start, runner, tmp_path_factory):
     return p
 
 
-def test_calibration_recovers_planted_factors(cal_set, spec_dir, cal_start, runner):
-    from diagnose.dem import calibrate
-
-    cal = calibrate(cal_set, spec_dir, params=cal_start, runner=runner)
-    j = cal.to_json()
-    assert set(j) >= {"params", "factors", "stderr", "error", "specimens"}
-    for name, planted in PLANT.items():
+def _check_recovery(j, plant, start):
+    assert set(j) >= {"params", "factors", "stderr", "error", "specimens", "correlation"}
+    for name, planted in plant.items():
         f, sd = j["factors"][name], j["stderr"][name]
         # within three reported standard errors, and the uncertainty itself is informative (< 10 %)
         assert abs(f - math.exp(planted)) <= 3 * sd, (name, f, sd, math.exp(planted))
-        assert sd / f < 0.1
-    assert abs(j["correlation"]["matrix"][0][1]) <= 1.0
+        assert sd / f < 0.1, (name, f, sd)
+    c = j["correlation"]["matrix"]
+    assert abs(c[0][1]) <= 1.0 and c[0][1] == pytest.approx(c[1][0])
     # the fitted set is a valid --params file with the factors in it
     from dem2d.params import validate
 
     validate(j["params"], None)
-    assert j["params"]["classes"]["mortar"]["Kmn"] == pytest.approx(cal_start["classes"]["mortar"]["Kmn"] * j["factors"]["stiffness"])
+    assert j["params"]["classes"]["mortar"]["Kmn"] == pytest.approx(start["classes"]["mortar"]["Kmn"] * j["factors"]["stiffness"])
     assert j["params"]["classes"]["agg_agg"]["tensile_strength_Pa"] == pytest.approx(
-        cal_start["classes"]["agg_agg"]["tensile_strength_Pa"] * j["factors"]["strength"])
+        start["classes"]["agg_agg"]["tensile_strength_Pa"] * j["factors"]["strength"])
+
+
+def test_calibration_recovers_planted_factors(null_set, spec_dir, start, runner):
+    """From sheng2020 (the ladder's own start: these runs are the null diagnosis' base, taken from the cache)."""
+    from diagnose.dem import calibrate
+
+    cal = calibrate(null_set, spec_dir, params=start, runner=runner)
+    j = cal.to_json()
+    _check_recovery(j, PLANT, start)
     # a rerun is free: every run comes from the cache, and the answer is the same
     before = dict(runner.stats)
-    again = calibrate(cal_set, spec_dir, params=cal_start, runner=runner).to_json()
+    again = calibrate(null_set, spec_dir, params=start, runner=runner).to_json()
     assert runner.stats["runs"] == before["runs"]
     assert again["factors"] == j["factors"]
+
+
+def test_calibration_recovers_other_planted_factors(cal2_set, spec_dir, start, runner):
+    """A second planted case (stiffness 1.5, strength 0.75: the other side of the start) on four specimens."""
+    from diagnose.dem import calibrate
+
+    j = calibrate(cal2_set, spec_dir, params=start, runner=runner).to_json()
+    _check_recovery(j, PLANT2, start)
 
 
 def test_diagnose_null_set_names_nothing(null_set, spec_dir, start, runner):
     from diagnose.dem import diagnose_dem
 
-    d = diagnose_dem(null_set, spec_dir, params=start, runner=runner)
+    d = diagnose_dem(null_set, spec_dir, params=start, runner=runner, max_steps=1)
     j = d.to_json()
     assert set(j) >= {"start_model", "noise", "steps", "missing", "final_model", "final_error"}
     assert j["steps"][0]["model"] == "stiffness+strength"
@@ -145,7 +157,8 @@ def test_diagnose_null_set_names_nothing(null_set, spec_dir, start, runner):
 def test_diagnose_names_planted_interface_rap(rap_set, spec_dir, start, runner, tmp_path):
     from diagnose.dem import diagnose_dem, write_report
 
-    d = diagnose_dem(rap_set, spec_dir, params=start, runner=runner)
+    # one step: the planted effect is the first one named (a second step would score the rest again)
+    d = diagnose_dem(rap_set, spec_dir, params=start, runner=runner, max_steps=1)
     j = d.to_json()
     assert j["missing"] == ["interface:rap"], j["verdict"]
     f = j["final_factors"]["rap_mortar_strength"]

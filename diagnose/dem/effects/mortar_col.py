@@ -4,36 +4,20 @@ from __future__ import annotations
 
 import math
 
-from . import BURGERS_C, BURGERS_K, MORTAR_CLASSES, STRENGTHS, Effect, Param, register, scale
+from . import BURGERS_C, BURGERS_K, MORTAR_CLASSES, STRENGTHS, Param, register, scale
+from ._column import ColumnEffect
 
 
 @register
-class MortarCol(Effect):
+class MortarCol(ColumnEffect):
     name = "mortar"
-    takes_column = True
     meaning = ("the mortar changes with COL (ageing time, rejuvenator dose, temperature): its Burgers stiffness "
                "× exp(a·COL), viscosity × exp(b·COL), the mortar-bearing bond strengths × exp(c·COL)")
     signature = "peak load and displacement at peak both move with COL"
     kinds = ("peak_load", "displacement_at_peak")  # the residual components the signature names
     verdict = "the mortar's stiffness, viscosity and strength change with COL"
-    PARAMS = (Param("mortar_COL_a", 0.0, -20.0, 20.0, 0.05, False, "1/COL"),
-              Param("mortar_COL_b", 0.0, -20.0, 20.0, 0.05, False, "1/COL"),
-              Param("mortar_COL_c", 0.0, -20.0, 20.0, 0.05, False, "1/COL"))
-
-    def __init__(self, column=None, dataset=None):
-        super().__init__(column, dataset)
-        # steps and bounds per unit of COL: a step moves the extreme specimen's factor by ~15 %
-        self.span = 1.0
-        if column is not None and dataset is not None:
-            v = dataset.condition_values(column)
-            v = v[v == v]
-            if len(v):
-                self.span = max(float(max(abs(v - self.ref))), 1e-12)
-
-    @property
-    def params(self):
-        return [Param(p.name.replace("COL", self.column or "COL"), 0.0, -3.0 / self.span, 3.0 / self.span,
-                      0.15 / self.span, False, f"1/{self.column}") for p in self.PARAMS]
+    # (bounds and steps per unit of COL: ColumnEffect.params)
+    PARAMS = (Param("mortar_COL_a"), Param("mortar_COL_b"), Param("mortar_COL_c"))
 
     def apply(self, params, values, conditions):
         x = self.x(conditions)
