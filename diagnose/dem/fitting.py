@@ -7,7 +7,9 @@ measured specimens, the load error at every measured displacement (% of that spe
 peak-load error (%) and the displacement-at-peak error (%), each divided by its replicate scale (the
 scatter of replicates, :func:`~diagnose.dem.protocol.itt_noise`).
 
-One iteration solves (JᵀJ + λ·diag JᵀJ) δ = −Jᵀr, runs the trial point on every specimen, and — when it
+The fit starts from :func:`scaling_start`: the mean log peak-load and pre-peak-slope ratios over the specimens
+matched by a secant Newton iteration (robust to the runs' jitter, which swamps a step-0.1 finite-difference
+Jacobian far from the optimum). One iteration solves (JᵀJ + λ·diag JᵀJ) δ = −Jᵀr, runs the trial point on every specimen, and — when it
 lowers the residual — the n forward-difference columns around it: n+1 runs per specimen per iteration, all
 in one parallel batch when the cluster has the workers for it (``speculative``). The covariance
 s²(JᵀJ)⁻¹ at the optimum (s² = RSS/(N − p)) gives each factor's standard error and the correlation
@@ -612,6 +614,8 @@ class Calibration:
             "converged": f.converged,
             "message": f.message,
             "history": f.history,
+            # the matched start's steps: factors, moments (mean ln peak ratio, mean ln pre-peak slope ratio), RSS
+            "start_trail": getattr(self.problem, "start_trail", []),
             "refused_points": f.refused,
             "n_residuals": f.n,
             "bic": f.bic,

@@ -29,7 +29,7 @@ import numpy as np
 from scipy import stats
 
 from ..core import Diagnosis as _RheologyDiagnosis
-from ..ranking import F_ALPHA, decide
+from ..ranking import F_ALPHA, Step, decide
 from . import effects as E
 from .fitting import (MAX_ITER, Point, Problem, _finite, estimate_jitter, levenberg_marquardt, load_start,
                         refresh_jacobian, rescore, scaling_start)
@@ -46,22 +46,16 @@ BASE = ("stiffness", "strength")
 
 
 @dataclass
-class DemStep:
-    model: str
-    fit: object
-    error: dict
-    per_specimen: list
-    candidates: list = field(default_factory=list)
-    skipped: list = field(default_factory=list)
-    accepted: str | None = None
-    tie: list = field(default_factory=list)
-    rejected: dict | None = None
+class DemStep(Step):
+    """A rung of the DEM ladder: the rheology ladder's step (``bic`` is the ladder's BIC over the independent
+    units, :func:`ladder_bic`) plus the per-specimen errors and the condition-level discrimination."""
+
+    per_specimen: list = field(default_factory=list)
     discrimination: str = ""
-    wall_s: float = 0.0
 
     @property
-    def bic(self):
-        return self.ladder_bic
+    def ladder_bic(self):
+        return self.bic
 
     @property
     def results(self):
@@ -71,11 +65,9 @@ class DemStep:
     def tokens(self):
         return self.fit.model.tokens
 
-    ladder_bic: float = math.nan
-
     def to_json(self):
         sd, pub, corr, _ = self.fit.uncertainty()
-        return {"model": self.model, "error": self.error, "bic": self.ladder_bic, "n_params": self.fit.k,
+        return {"model": self.model, "error": self.error, "bic": self.bic, "n_params": self.fit.k,
                 "rss": self.fit.rss, "factors": self.fit.model.public(self.fit.theta),
                 "stderr": dict(zip(self.fit.model.names, map(float, pub))),
                 "candidates": self.candidates, "skipped": self.skipped, "accepted": self.accepted,
@@ -151,8 +143,8 @@ def within_scatter(error, noise):
 
 def _step(prob, fit, t0):
     err, per = prob.errors(fit.point.results)
-    st = DemStep(fit.model.string, fit, err, per, wall_s=time.perf_counter() - t0)
-    st.ladder_bic = ladder_bic(fit.rss, fit.k, n_eff(prob))
+    st = DemStep(fit.model.string, fit, err, ladder_bic(fit.rss, fit.k, n_eff(prob)), fit.k, fit.rss,
+                 per_specimen=per, wall_s=time.perf_counter() - t0)
     return st
 
 
