@@ -472,7 +472,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
         rows_ = [{"effect": t, "bic": ci["bic"], "delta_bic": ci["delta_bic"], "n_params": ci["n_params"],
                   "error": ci["error"]} for t, _, ci in refits]
         dec = decide(rows_, from_floor=False)
-        tied = [by[dec.effect]] + [by[t] for t in dec.tie]
+        tied = [by[dec.chosen]] + [by[t] for t in dec.tie]
         discr = None
         clr = [x for x in tied if "condition_level_refit" in x[2]]
         if len(clr) > 1 and len(clr) == len(tied):
@@ -487,7 +487,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                      f"({', '.join(sc[a[0]]['cl']['kinds'])}) its refit leaves a condition-level residual of "
                      f"{a[2]['condition_level_refit']['rss_new']:.3g} against {b[2]['condition_level_refit']['rss_new']:.3g} "
                      f"(units of the replicate scatter; the current model leaves {a[2]['condition_level_refit']['rss_cur']:.3g})")
-            if a[0] != dec.effect:  # the gate of the one told apart
+            if a[0] != dec.chosen:  # the gate of the one told apart
                 dec = decide([r for r in rows_ if r["effect"] == a[0]], from_floor=False)
         chosen = tied[0]
         # the refit's own evidence over all kinds (its runs, not the linearised score): the shared BIC gate, then
