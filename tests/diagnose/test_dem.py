@@ -4,6 +4,8 @@ Specimens are small lattice discs (dem2d.fixture, 22 mm of 0.5 mm disks, ~380 di
 contents, two replicates each; "measured" curves are made by the engine with planted factors and 2 % of
 specimen-to-specimen load scatter. Runs go through one LocalCluster of two workers and one run cache for the
 whole module (the null set's calibration is the diagnosis' base: its runs are reused from the cache).
+Every calibration starts from sheng2020, the ladder's start: the null set's (planted stiffness 0.6, strength 1.4,
+ten specimens) and a second planted case on four of the specimens (1.5, 0.75: the other side of the start).
 """
 from __future__ import annotations
 
