@@ -1,6 +1,7 @@
 """Mutation run: apply hand-made source mutants one at a time and see whether the tests notice.
 
     python bench/mutants.py --list
+    python bench/mutants.py --check          # does every mutant still apply (no test run)?
     python bench/mutants.py [--only NAME[,NAME…]] [--tests PATH,…] [--timeout S] [--json OUT.json] [--keep]
     python bench/mutants.py --baseline-only
 
@@ -228,6 +229,9 @@ def baseline(ms, timeout):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--list", action="store_true", help="list the mutants and their target tests, run nothing")
+    ap.add_argument("--check", action="store_true",
+                    help="only check that every chosen mutant still applies (its old text occurs count times, its "
+                         "target tests exist), run no test: exit 1 when one is stale")
     ap.add_argument("--only", default="", help="comma-separated mutant names (default: all)")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per mutant's test run (default 900)")
     ap.add_argument("--no-baseline", action="store_true", help="skip the unmutated run of the target tests")
@@ -254,6 +258,20 @@ def main(argv=None):
             print(f"{'':38s} {m.why}")
         print(f"{len(ms)} mutants")
         return 0
+    if a.check:
+        n_stale = 0
+        for m in ms:
+            p = ROOT / m.path
+            err = (f"{m.path} does not exist" if not p.exists() else
+                   None if p.read_text().count(m.old) == m.count else
+                   f"'{m.old[:60]}' occurs {p.read_text().count(m.old)} times, expected {m.count}")
+            missing = [t for t in m.tests if not (ROOT / t.split("::")[0]).exists()]
+            if missing:
+                err = (err + "; " if err else "") + f"target tests missing: {missing}"
+            n_stale += err is not None
+            print(f"{'stale' if err else 'applies':9s} {m.name:38s} {err or ''}")
+        print(f"{len(ms) - n_stale} apply, {n_stale} stale")
+        return 1 if n_stale else 0
     res = {"mutants": [], "baseline": None}
     if not a.no_baseline:
         rc, tail, wall, tests = baseline(ms, a.timeout)
