@@ -52,16 +52,14 @@ def test_limestone_raises_modulus_and_rubber_lowers_low_frequency_phase():
     """Lin et al.'s contacts as written (Eq. 6.2 filler springs, Eq. 6.3 bitumen–filler contacts, no
     cap): every bitumen–filler contact is SOFTER than a bitumen–bitumen one, so single-site filler
     stiffens only through the filler–filler bonds (measured at 1 Hz: ×1.114 at 15 %, ×1.479 at 30 %
-    limestone, δ within 0.2° of the bitumen's); crumb rubber (G 1.5 MPa) softens and drops δ at
-    0.01 Hz from 35.3° to 18.4°."""
+    limestone, δ within 0.2° of the bitumen's). (Crumb rubber's drop of δ at 0.01 Hz, 35.3° → 18.4°, is
+    held against Tellegen's cone and the Stieltjes lens in tests/dem3d/test_rubber_bounds.py.)"""
     kw = dict(particle=0.5e-3, diameter=6e-3, calibrate=False)  # trends: relative, β cancels
     base = dsr.sweep(P, [0.01, 1.0], **kw)["points"]
     lime = [dsr.sweep({**P, "filler_volume_fraction": f}, [1.0], **kw)["points"][0] for f in (0.15, 0.3)]
-    rub = dsr.sweep({**P, "rubber_volume_fraction": 0.3}, [0.01], **kw)["points"][0]
     G = [base[1]["G_star_Pa"]] + [p["G_star_Pa"] for p in lime]
     assert 1.05 * G[0] < G[1] < 1.25 * G[0] and 1.3 * G[0] < G[2] < 1.7 * G[0]
     assert all(abs(p["phase_deg"] - base[1]["phase_deg"]) < 1.0 for p in lime)
-    assert rub["phase_deg"] < base[0]["phase_deg"] - 10.0
 
 
 def test_network_binder_reproduces_burgers_plus_equilibrium_modulus():

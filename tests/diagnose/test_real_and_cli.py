@@ -114,3 +114,42 @@ def test_dynamic_modulus_data_take_the_same_path(tmp_path, capsys):
     assert rc == 0
     d = json.loads((tmp_path / "o.json").read_text())
     assert d["test"] == "dynmod" and d["missing"] == ["springpot"] and "|E*|" in d["verdict"]
+
+
+def _planted_on_lane1_grid(model, params, noise, seed):
+    """lane 1's own grid (specimens, temperatures, frequencies, strain column) with |G*| and δ of
+    ``model`` at ``params``, plus noise at the real data's replicate scatter (log |G*| sd, δ sd)."""
+    import rheology
+    from asphalt_dem import measurements as M
+
+    sw = M.load([fhwa_dir() / "lane01.csv"]).sweep
+    m = rheology.parse_model(model, sw)
+    G = m.complex_modulus(np.array([params[k] for k in m.param_names]), sw)
+    rng = np.random.default_rng(seed)
+    s = sw.subset(np.ones(sw.n, bool))
+    s.modulus_Pa = np.abs(G) * np.exp(noise["G_sd_pct"] / 100.0 * rng.standard_normal(sw.n))
+    s.phase_deg = np.degrees(np.angle(G)) + noise["phase_sd_deg"] * rng.standard_normal(sw.n)
+    return sw, s
+
+
+def test_springpot_is_named_only_when_planted_on_the_lane1_grid(lane01):
+    """A planted truth for lane 1's verdict (which names springpot, a remembered output otherwise):
+    on lane 1's own points at its replicate scatter (3.0 % in |G*|, 0.37° in δ), a sweep from lane 1's
+    final fit (burgers+tts+springpot+kelvin) must be diagnosed as missing springpot, and one from lane
+    1's best fit WITHOUT a springpot (burgers+tts+kelvin refitted to the real data) must not — there
+    the planted kelvin is what is missing. Measured (noise seed 1): missing [springpot, kelvin] and
+    [kelvin], both ending at the planted model with errors at the noise (2.1 %, 0.33°)."""
+    from diagnose.core import _fit, diagnose
+
+    d, _ = lane01
+    assert d["final_model"] == "burgers+tts+springpot+kelvin"
+    real, with_sp = _planted_on_lane1_grid(d["final_model"], d["final_params"], d["noise"], seed=1)
+    nosp = _fit(real, "burgers+tts+kelvin", None, 0, None)
+    _, without = _planted_on_lane1_grid("burgers+tts+kelvin", dict(zip(nosp.model.param_names, nosp.theta)),
+                                        d["noise"], seed=1)
+    for s, planted in ((with_sp, ["springpot", "kelvin"]), (without, ["kelvin"])):
+        r = diagnose(s, "burgers+tts")
+        assert ("springpot" in r.missing) == ("springpot" in planted), (planted, r.missing)
+        assert sorted(r.missing) == sorted(planted), (planted, r.missing)
+        e = r.to_json()["final_error"]
+        assert e["G_star_pct"] < 1.5 * d["noise"]["G_star_pct"] and e["phase_deg"] < 1.5 * d["noise"]["phase_deg"], e
