@@ -155,6 +155,12 @@ MUTANTS = [
            "return 1.0 / (s / z + (1.0 - s))", "return s * z + (1.0 - s)",
            ("tests/dem3d/test_rubber_bounds.py::test_lens_holds_on_exact_networks_and_bites",),
            "the Stieltjes lens built from parallel (Voigt) instead of series combinations"),
+    Mutant("burgers-row-maxwell-viscosity-0.7", "rheology/discrete.py",
+           "Km, Cm, Kk, Ck = float(Km), float(Cm), float(Kk), float(Ck)",
+           "Km, Cm, Kk, Ck = float(Km), 0.7 * float(Cm), float(Kk), float(Ck)",
+           ("tests/dem3d/test_rubber_bounds.py::test_rubber_phase_lies_in_tellegen_cone_and_stieltjes_lens",),
+           "the kernel's Burgers contacts flow 1/0.7× faster than the law's closed form: the rubber mastic's "
+           "phase leaves the lens of its own elastic network (tests/dem3d/test_dsr.py kills it too)"),
     Mutant("rubber-contact-not-series", "dem3d/mastic_laws.py",
            '(B, R): ("bitumen-rubber", lambda: bitumen_filler(kr_n, kr_s)),',
            '(B, R): ("bitumen-rubber", lambda: bitumen_filler(2.0 * kr_n, 2.0 * kr_s)),',
