@@ -1,6 +1,7 @@
 """Mutation run: apply hand-made source mutants one at a time and see whether the tests notice.
 
     python bench/mutants.py --list
+    python bench/mutants.py --check          # does every mutant still apply (no test run)?
     python bench/mutants.py [--only NAME[,NAME…]] [--tests PATH,…] [--timeout S] [--json OUT.json] [--keep]
     python bench/mutants.py --baseline-only
 
@@ -122,27 +123,49 @@ MUTANTS = [
     Mutant("mscr-jnr-definition", "rheology/mscr.py",
            "Jnr = e10 / levels", "Jnr = er / levels", ("tests/rheology/test_mscr_by_hand.py",),
            "MSCR Jnr from the accumulated strain instead of the cycle's unrecovered strain"),
-    Mutant("wlf-sign", "rheology/effects/tts.py",
+    Mutant("wlf-sign", "rheology/isotherms.py",
            "return -C1 * dT / (C2 + dT)", "return C1 * dT / (C2 + dT)", ("tests/rheology/test_fit.py",),
            "the WLF shift with the wrong sign"),
     Mutant("bounds-hs-lower-wrong", "rheology/bounds.py",
            "return Gm + phi / (1.0 / (Gi - Gm) + 6.0 * (Km + 2.0 * Gm) * (1.0 - phi) / (5.0 * Gm * (3.0 * Km + 4.0 * Gm)))",
            "return Gm + phi / (1.0 / (Gi - Gm) + 6.0 * (Km + 2.0 * Gm) / (5.0 * Gm * (3.0 * Km + 4.0 * Gm)))",
            ("tests/rheology/test_bounds.py",), "the Hashin–Shtrikman bound without its (1 − φ)"),
-    # --- dem3d kernels -------------------------------------------------------------------------------
-    Mutant("gk-first-order-update", "dem3d/contacts/gk.py",
-           "return b * u + c * (Fn + F)", "return b * u + 2.0 * c * Fn", ("tests/dem3d/test_engine_stepping.py",),
-           "a first-order (end-of-step) Kelvin update in the gk law"),
-    Mutant("burgers-first-order-update", "dem3d/contacts/burgers.py",
-           "ukn = b * uk + c * (Fn + F)", "ukn = b * uk + 2.0 * c * Fn", ("tests/dem3d/test_engine_stepping.py",),
-           "a first-order Kelvin update in the Burgers law"),
-    Mutant("network-spring-lagged", "dem3d/contacts/burgers_network.py",
-           "return Fv + Fen, ukn, Fen", "return Fv + Fe, ukn, Fen", ("tests/dem3d/test_engine_stepping.py",),
-           "the network spring's force one step behind"),
+    # --- dem3d kernels: every linear law is one recurrence (rheology/discrete.py) whose rows the kernel reads
+    Mutant("gk-first-order-update", "rheology/discrete.py",
+           "b = (1.0 - K * dt / (2.0 * Cv)) / a", "b = 1.0 - K * dt / Cv", ("tests/dem3d/test_engine_stepping.py",),
+           "a first-order Kelvin update in the gk law's row (explicit decay 1 − KΔt/C of the state "
+           "instead of the time-centred (1 − KΔt/2C)/(1 + KΔt/2C))"),
+    Mutant("burgers-first-order-update", "rheology/discrete.py",
+           "B / A, dt / (2.0 * Ck * A), 0.0)", "1.0 - Kk * dt / Ck, dt / (2.0 * Ck * A), 0.0)",
+           ("tests/dem3d/test_engine_stepping.py",),
+           "a first-order Kelvin update in the Burgers row (explicit decay of the Kelvin state)"),
+    Mutant("kernel-one-state-first-order", "dem3d/kernels.py",
+           "g1n * (f_n + fo)", "g1n * 2.0 * f_n", ("tests/dem3d/test_engine_stepping.py",),
+           "the kernel's one-state normal update with the end-of-step force only (2g·F⁺ for g·(F⁺ + F)): "
+           "the old gk/burgers mutants' meaning, in the one kernel that now advances every law"),
+    Mutant("network-spring-lagged", "rheology/discrete.py",
+           "return _row(invC + Ke, aF,", "return _row(invC, aF,", ("tests/dem3d/test_engine_stepping.py",),
+           "the network spring's force one step behind (F⁺ = Fv⁺ + Fe instead of Fv⁺ + Fe⁺)"),
     Mutant("linear-contact-softer-in-kernel", "dem3d/contacts/linear.py",
-           'row[0] = p["k"]', 'row[0] = 0.2 * p["k"]', ("tests/dem3d/test_filler_bounds.py",),
+           'return discrete.spring_row(p["k"])', 'return discrete.spring_row(0.2 * p["k"])',
+           ("tests/dem3d/test_filler_bounds.py",),
            "the kernel's linear (filler) contacts 5× softer than the law's closed form says: the filled "
            "mastic falls below the contact-level bounds of its own law table"),
+    Mutant("bounds-stieltjes-voigt-not-series", "rheology/bounds.py",
+           "return 1.0 / (s / z + (1.0 - s))", "return s * z + (1.0 - s)",
+           ("tests/dem3d/test_rubber_bounds.py::test_lens_holds_on_exact_networks_and_bites",),
+           "the Stieltjes lens built from parallel (Voigt) instead of series combinations"),
+    Mutant("burgers-row-maxwell-viscosity-0.7", "rheology/discrete.py",
+           "Km, Cm, Kk, Ck = float(Km), float(Cm), float(Kk), float(Ck)",
+           "Km, Cm, Kk, Ck = float(Km), 0.7 * float(Cm), float(Kk), float(Ck)",
+           ("tests/dem3d/test_rubber_bounds.py::test_rubber_phase_lies_in_tellegen_cone_and_stieltjes_lens",),
+           "the kernel's Burgers contacts flow 1/0.7× faster than the law's closed form: the rubber mastic's "
+           "phase leaves the lens of its own elastic network (tests/dem3d/test_dsr.py kills it too)"),
+    Mutant("rubber-contact-not-series", "dem3d/mastic_laws.py",
+           '(B, R): ("bitumen-rubber", lambda: bitumen_filler(kr_n, kr_s)),',
+           '(B, R): ("bitumen-rubber", lambda: bitumen_filler(2.0 * kr_n, 2.0 * kr_s)),',
+           ("tests/dem3d/test_rubber_bounds.py",),
+           "the bitumen–rubber contact stiffer than a bitumen and a rubber element in series (the lens's premise)"),
     # --- imaging (branch imaging replaces the remembered TIGHT bounds by planted-truth ones) -------------
     Mutant("imaging-void-threshold", "imaging/_segment.py",
            "void_ratio: float = 0.38", "void_ratio: float = 0.60", ("tests/imaging",),
@@ -228,6 +251,9 @@ def baseline(ms, timeout):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--list", action="store_true", help="list the mutants and their target tests, run nothing")
+    ap.add_argument("--check", action="store_true",
+                    help="only check that every chosen mutant still applies (its old text occurs count times, its "
+                         "target tests exist), run no test: exit 1 when one is stale")
     ap.add_argument("--only", default="", help="comma-separated mutant names (default: all)")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per mutant's test run (default 900)")
     ap.add_argument("--no-baseline", action="store_true", help="skip the unmutated run of the target tests")
@@ -254,6 +280,20 @@ def main(argv=None):
             print(f"{'':38s} {m.why}")
         print(f"{len(ms)} mutants")
         return 0
+    if a.check:
+        n_stale = 0
+        for m in ms:
+            p = ROOT / m.path
+            err = (f"{m.path} does not exist" if not p.exists() else
+                   None if p.read_text().count(m.old) == m.count else
+                   f"'{m.old[:60]}' occurs {p.read_text().count(m.old)} times, expected {m.count}")
+            missing = [t for t in m.tests if not (ROOT / t.split("::")[0]).exists()]
+            if missing:
+                err = (err + "; " if err else "") + f"target tests missing: {missing}"
+            n_stale += err is not None
+            print(f"{'stale' if err else 'applies':9s} {m.name:38s} {err or ''}")
+        print(f"{len(ms) - n_stale} apply, {n_stale} stale")
+        return 1 if n_stale else 0
     res = {"mutants": [], "baseline": None}
     if not a.no_baseline:
         rc, tail, wall, tests = baseline(ms, a.timeout)
