@@ -584,13 +584,24 @@ class Calibration:
         return self.problem.errors(self.fit.point.results)
 
     def params(self, conditions=None):
-        """The fitted resolved parameter set (at the dataset's mean conditions unless given)."""
-        p = self.fit.model.resolved(self.problem.start, self.fit.theta, conditions or {})
+        """The fitted resolved parameter set (at the dataset's mean conditions unless given). A model with
+        an effect that needs the bond geometry (``softening``: a fracture-energy factor on the bond's
+        snap-back minimum) is resolved on the first measured specimen's bond radii unless ``conditions``
+        carry their own ``_bond``; the provenance says so."""
+        conditions = dict(conditions or {})
+        on_first = self.fit.model.needs_bond and "_bond" not in conditions
+        if on_first:
+            pr = self.problem
+            ms0 = pr.ds.specimens[0]
+            conditions = {**ms0.conditions, **conditions, "_bond": bond_info(ms0, pr.start, pr.settings[0])}
+        p = self.fit.model.resolved(self.problem.start, self.fit.theta, conditions)
         p = dict(p)
         p["name"] = f"calibrated:{self.fit.model.string}"
         p["provenance"] = (f"asphalt-dem calibrate: {self.fit.model.string} fitted to "
                            f"{len(self.problem.ds.specimens)} measured specimens ({self.problem.ds.where}) "
-                           f"from {self.problem.start.get('name', 'the start set')}")
+                           f"from {self.problem.start.get('name', 'the start set')}"
+                           + (f"; fracture energies resolved on the bond radii of specimen "
+                              f"{self.problem.ds.specimens[0].specimen}" if on_first else ""))
         return p
 
     def to_json(self):
