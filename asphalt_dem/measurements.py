@@ -6,13 +6,21 @@ Columns (header names exact):
 * frequency sweeps: ``temperature_C``, ``frequency_Hz`` and ``G_star_Pa`` + ``phase_deg`` (dsr) or
   ``E_star_MPa`` + ``phase_deg`` (dynmod);
 * MSCR: ``temperature_C``, ``stress_kPa``, ``recovery_pct``, ``Jnr_1_kPa``;
-* ITT curves: ``specimen``, ``displacement_mm``, ``load_kN`` (``test`` may be absent);
-* any other column is a numeric *condition* (``strain_pct``, ``rap_pct``, ``filler_ratio`` …).
+* ITT curves: ``specimen``, ``displacement_mm``, ``load_kN`` (``test`` may be absent), per-specimen test
+  columns ``diameter_mm``, ``thickness_mm``, ``rate_mm_min`` when known, and a text label ``point`` (e.g.
+  ``origin``, ``peak``, ``post85`` of the IDEAL-CT's sparse points) that is kept but never a condition;
+* any other column is a numeric *condition* (``strain_pct``, ``rap_pct``, ``filler_ratio`` …; for ITT
+  curves ``temperature_C`` too).
 
 :func:`load` reads one or several files (a dataset may hold several tests of one material) and
 returns a :class:`Measurements` with the sweeps, MSCR results and ITT curves as arrays, moduli in
 SI (Pa) inside. Every problem is an :class:`~asphalt_dem.errors.InputError` naming file, row
 (1-based, header = row 1) and column.
+
+ITT curves are read here once for every user (``asphalt-dem itt --measured`` and the DEM's
+calibrate / diagnose, :func:`diagnose.dem.protocol.read_itt_curves`): points stay in file order (loading
+order) and a curve whose displacement goes backwards, a negative load or displacement, a condition that
+changes along one curve and a specimen id in two files are refused.
 """
 from __future__ import annotations
 
@@ -27,7 +35,13 @@ from .errors import InputError
 
 SWEEP_TESTS = ("dsr", "dynmod")
 KNOWN_TESTS = ("dsr", "dynmod", "itt", "mscr")
-_TEXT_COLUMNS = ("test", "specimen")
+#: text columns (kept as text, never numbers or conditions): ``point`` labels an ITT curve's points
+TEXT_COLUMNS = ("test", "specimen", "point")
+#: per-specimen ITT test columns: they set the test of a specimen, they are not conditions
+ITT_TEST_COLUMNS = ("diameter_mm", "thickness_mm", "rate_mm_min")
+#: the lab plate speed when neither the file (``rate_mm_min``) nor the command (``--rate-mm-min``) gives one:
+#: the IDEAL-CT's 50 mm/min (ASTM D8225), the test the measured ITT curves of this project come from
+DEFAULT_RATE_MM_MIN = 50.0
 _REQUIRED = {
     "dsr": ("specimen", "temperature_C", "frequency_Hz", "G_star_Pa", "phase_deg"),
     "dynmod": ("specimen", "temperature_C", "frequency_Hz", "E_star_MPa", "phase_deg"),
@@ -42,7 +56,9 @@ _MEASURED = {
 }
 #: columns that are part of a test's schema (never conditions)
 SCHEMA_COLUMNS = {"test", "specimen", "temperature_C", "frequency_Hz", "G_star_Pa", "E_star_MPa",
-                  "phase_deg", "stress_kPa", "recovery_pct", "Jnr_1_kPa", "displacement_mm", "load_kN"}
+                  "phase_deg", "stress_kPa", "recovery_pct", "Jnr_1_kPa", "displacement_mm", "load_kN", "point"}
+#: ITT columns that are never conditions (temperature_C is one for an ITT: ageing, temperature series)
+ITT_SCHEMA_COLUMNS = ("test", "specimen", "point", "displacement_mm", "load_kN", *ITT_TEST_COLUMNS)
 
 
 @dataclass
@@ -120,12 +136,21 @@ class Mscr:
 
 @dataclass
 class IttCurve:
-    """One measured ITT load–displacement curve."""
+    """One measured ITT load–displacement curve, its points in file (loading) order.
+
+    ``conditions``: one value per condition column (NaN where the curve leaves it empty); ``test``: the
+    per-specimen test columns given (``diameter_mm``, ``thickness_mm``, ``rate_mm_min``); ``source``: its file;
+    ``rows``: the file row of each point; ``points``: the ``point`` labels (empty strings without that column).
+    """
 
     specimen: str
     displacement_mm: np.ndarray
     load_kN: np.ndarray
     conditions: dict = field(default_factory=dict)
+    test: dict = field(default_factory=dict)
+    source: str = ""
+    rows: list = field(default_factory=list)
+    points: list = field(default_factory=list)
 
 
 @dataclass
@@ -224,9 +249,14 @@ def read_rows(path):
             if col not in header:
                 raise InputError(f"missing column '{col}' needed by test '{test}'", path=path, field="header",
                                  fix=f"a {test} file needs columns {', '.join(_REQUIRED[test])}")
+        if test == "itt" and not raw.get("specimen"):
+            raise InputError("empty specimen id", path=path, field=f"row {i}, column specimen",
+                             fix="give every row the id of its specimen (the name of its DEM specimen .npz)")
         rec = {"specimen": raw.get("specimen") or "1"}
         for col, text in raw.items():
-            if col in _TEXT_COLUMNS:
+            if col in TEXT_COLUMNS:
+                if col == "point":
+                    rec[col] = text
                 continue
             if text == "":
                 if col in _REQUIRED[test]:
@@ -253,14 +283,19 @@ def load(paths):
     for p in paths:
         header, rows = read_rows(p)
         for i, test, rec in rows:
-            by_test.setdefault(test, []).append((f"{p}:{i}", rec))
+            by_test.setdefault(test, []).append((p, i, rec))
+        for test in {t for _, t, _ in rows}:
+            skip = ITT_SCHEMA_COLUMNS if test == "itt" else SCHEMA_COLUMNS
             for c in header:
-                if c not in SCHEMA_COLUMNS and c not in cond_names.setdefault(test, []):
+                if c not in skip and c not in cond_names.setdefault(test, []):
                     cond_names[test].append(c)
     m = Measurements(files=paths)
     for test, items in by_test.items():
-        src = [s for s, _ in items]
-        recs = [r for _, r in items]
+        if test == "itt":
+            m.itt = itt_curves(items, cond_names.get("itt", []))
+            continue
+        src = [f"{p}:{i}" for p, i, _ in items]
+        recs = [r for _, _, r in items]
         conds = {c: np.array([r.get(c, math.nan) for r in recs], float) for c in cond_names.get(test, [])}
         col = lambda name: np.array([r[name] for r in recs], float)  # noqa: E731
         spec = np.array([r["specimen"] for r in recs], dtype=object)
@@ -268,18 +303,74 @@ def load(paths):
             mod = col("G_star_Pa") if test == "dsr" else col("E_star_MPa") * 1e6
             m.sweeps[test] = Sweep(test, spec, col("temperature_C"), col("frequency_Hz"), mod, col("phase_deg"),
                                    conds, src)
-        elif test == "mscr":
+        else:
             m.mscr = Mscr(spec, col("temperature_C"), col("stress_kPa"), col("recovery_pct"), col("Jnr_1_kPa"),
                           conds, src)
-        else:
-            for s in dict.fromkeys(spec):
-                sel = [k for k, r in enumerate(recs) if r["specimen"] == s]
-                d = np.array([recs[k]["displacement_mm"] for k in sel])
-                f = np.array([recs[k]["load_kN"] for k in sel])
-                order = np.argsort(d, kind="stable")
-                m.itt.append(IttCurve(str(s), d[order], f[order],
-                                      {c: v[sel][0] for c, v in conds.items()}))
     return m
+
+
+def itt_curves(items, cond_names):
+    """[IttCurve] from ``items`` = [(file, row, record)] of ``itt`` rows (see :func:`read_rows`), one curve per
+    specimen id, its points in file order. Refused (one :class:`InputError` naming file, specimen, row and
+    column, and the fix): a specimen id in two files, a displacement that goes backwards, a negative load or
+    displacement, fewer than two points or no positive peak, a condition that changes along one curve, a test
+    column (diameter, thickness, rate) that is not positive."""
+    by_spec = {}
+    for path, row, rec in items:
+        sid = rec["specimen"]
+        item = by_spec.setdefault(sid, {"source": str(path), "pts": []})
+        if item["source"] != str(path):
+            raise InputError(f"specimen '{sid}' appears in two files ({item['source']} and {path})", path=path,
+                             field=f"row {row}, column specimen", fix="give each measured specimen a unique id")
+        item["pts"].append((row, rec))
+    out = []
+    for sid, item in by_spec.items():
+        pts, src = item["pts"], item["source"]
+        d = np.array([r["displacement_mm"] for _, r in pts], float)
+        f = np.array([r["load_kN"] for _, r in pts], float)
+        rws = [row for row, _ in pts]
+        back = np.flatnonzero(np.diff(d) < 0)
+        if back.size:
+            k = int(back[0]) + 1
+            raise InputError(f"specimen {sid}: displacement goes backwards ({d[k - 1]:g} then {d[k]:g} mm)",
+                             path=src, field=f"row {rws[k]}, column displacement_mm",
+                             fix="give each curve's points in loading order with non-decreasing displacement "
+                                 "(plate travel from the first contact, mm)")
+        if np.any(f < 0):
+            k = int(np.flatnonzero(f < 0)[0])
+            raise InputError(f"specimen {sid}: negative load {f[k]:g} kN", path=src,
+                             field=f"row {rws[k]}, column load_kN", fix="loads are compressive magnitudes in kN")
+        if np.any(d < 0):
+            k = int(np.flatnonzero(d < 0)[0])
+            raise InputError(f"specimen {sid}: negative displacement {d[k]:g} mm", path=src,
+                             field=f"row {rws[k]}, column displacement_mm", fix="measure plate travel from 0")
+        if len(d) < 2 or f.max() <= 0:
+            raise InputError(f"specimen {sid}: a curve needs at least two points and a positive peak",
+                             path=src, field=f"row {rws[0]}, column load_kN",
+                             fix="give the origin, the peak and post-peak points at least")
+        cond = {}
+        for c in cond_names:
+            vals = {r.get(c, math.nan) for _, r in pts}
+            vals = {v for v in vals if np.isfinite(v)}
+            if len(vals) > 1:
+                raise InputError(f"specimen {sid}: condition {c} changes along the curve ({sorted(vals)})",
+                                 path=src, field=f"row {rws[0]}, column {c}", fix="a condition is one value per specimen")
+            cond[c] = vals.pop() if vals else math.nan
+        geo = {}
+        for c in ITT_TEST_COLUMNS:
+            vals = [(row, r[c]) for row, r in pts if c in r and np.isfinite(r[c])]
+            if not vals:
+                continue
+            if len({v for _, v in vals}) > 1:
+                raise InputError(f"specimen {sid}: {c} changes along the curve", path=src,
+                                 field=f"row {vals[0][0]}, column {c}", fix=f"give one {c} per specimen")
+            row, v = vals[0]
+            if v <= 0:
+                raise InputError(f"specimen {sid}: {c} = {v:g} must be positive", path=src,
+                                 field=f"row {row}, column {c}", fix=f"give {c} of the lab specimen/test")
+            geo[c] = float(v)
+        out.append(IttCurve(str(sid), d, f, cond, geo, src, rws, [r.get("point", "") for _, r in pts]))
+    return out
 
 
 def write_sweep_csv(path, sweep: Sweep):

@@ -30,6 +30,9 @@ def add_arguments(p):
     g.add_argument("--scheduler", metavar="ADDRESS", help="--dem: Dask scheduler address (default: a LocalCluster)")
     g.add_argument("--workers", type=int, default=None, help="--dem: LocalCluster workers (default: the cores)")
     g.add_argument("--cache", metavar="DIR", help="--dem: run cache (default: .dem-cache beside the output JSON)")
+    from .dem.cli_calibrate import add_dem_inputs
+
+    add_dem_inputs(g, prefix="--dem: ")
 
 
 def run(args):
@@ -42,8 +45,10 @@ def run(args):
         return run_dem(args)
     args.refit_top = 3 if args.refit_top is None else args.refit_top
     args.max_steps = 6 if args.max_steps is None else args.max_steps
-    for opt in ("specimens", "params", "preset", "scheduler", "cache", "workers"):
+    for opt in ("specimens", "params", "preset", "scheduler", "cache", "workers", "synth_gradation", "synth_n",
+                "synth_size_mm", "synth_seed", "synth_disk_mm", "synth_dir", "rate_mm_min"):
         if getattr(args, opt) is not None:
+            opt = opt.replace("_", "-")
             raise InputError(f"--{opt} belongs to a DEM diagnosis", field=f"--{opt}",
                              fix="add --dem itt (measured ITT curves), or leave it out")
     if not args.model:

@@ -9,17 +9,13 @@ def run_dem(args):
     from asphalt_dem.fileio import write_json
 
     from . import effects as E
+    from .cli_calibrate import inputs_json, make_runner, read_dataset
     from .fitting import load_start
-    from .cli_calibrate import make_runner
     from .ladder import diagnose_dem
-    from .protocol import read_itt_curves
 
     if args.model:
         raise InputError("--model names a rheology model; the DEM's base is always stiffness+strength",
                          field="--model", fix="leave --model out with --dem")
-    if not args.specimens:
-        raise InputError("the measured curves need their DEM specimens", field="--specimens",
-                         fix="give --specimens DIR holding DIR/SPECIMEN.npz for every measured specimen")
     args.refit_top = 2 if args.refit_top is None else args.refit_top
     args.max_steps = 3 if args.max_steps is None else args.max_steps
     if args.refit_top < 1:
@@ -31,8 +27,8 @@ def run_dem(args):
     for x in exclude:
         if x not in names:
             raise InputError(f"unknown DEM effect '{x}'", field="--exclude", fix=f"known: {', '.join(sorted(E.known()))}")
-    ds = read_itt_curves(args.data, args.specimens, test=args.dem)
     start = load_start(args.params, args.preset)
+    ds, sections = read_dataset(args, args.data, args.json)
     log = None if args.quiet else (lambda s: print(f"diagnose: {s}", file=sys.stderr))
     with make_runner(args, args.json) as runner:
         d = diagnose_dem(dataset=ds, params=start, runner=runner, exclude=exclude, refit_top=args.refit_top,
@@ -41,7 +37,9 @@ def run_dem(args):
         from .report import write_report
 
         d.files = write_report(d, args.report)
-    write_json(args.json, d.to_json())
+    out = d.to_json()
+    out["inputs"] = inputs_json(ds, sections)
+    write_json(args.json, out)
     e0, e = d.steps[0].error, d.final_error
     nz = d.noise
     print(f"{d.start_model} -> {d.final_model}: missing {d.missing or 'nothing'}; peak load error "

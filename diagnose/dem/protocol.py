@@ -23,7 +23,6 @@ a strength size effect, if the user measured one, belongs in the parameters (see
 """
 from __future__ import annotations
 
-import csv
 import hashlib
 import math
 from dataclasses import dataclass, field
@@ -32,14 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from asphalt_dem.errors import InputError
+from asphalt_dem.measurements import DEFAULT_RATE_MM_MIN, ITT_TEST_COLUMNS as GEOMETRY_COLUMNS  # noqa: F401
 
-#: per-specimen test columns (not conditions for grouping replicates)
-GEOMETRY_COLUMNS = ("diameter_mm", "thickness_mm", "rate_mm_min")
-#: text columns of an ITT curve file (labels, never conditions)
-TEXT_COLUMNS = ("test", "specimen", "point")
 SCHEMA = ("specimen", "displacement_mm", "load_kN")
-#: default lab plate speed when the file has no rate_mm_min (IDEAL-CT, ASTM D8225)
-DEFAULT_RATE_MM_MIN = 50.0
 #: a run goes on to this factor × the last measured displacement …
 TRAVEL_MARGIN = 1.15
 #: … or until the load falls this far below the lowest measured post-peak fraction of the peak
@@ -69,6 +63,7 @@ class MeasuredSpecimen:
     spec: object = None  # imaging.specimen_io.Specimen
     spec_path: str = ""
     spec_hash: str = ""
+    rate_source: str = "column rate_mm_min"  # where the lab plate speed came from (rate_rule)
 
     @property
     def peak_index(self):
@@ -137,139 +132,73 @@ def _round(v, sig=4):
 
 
 # ---------------------------------------------------------------------------------------------------- reading
-def read_itt_curves(paths, specimens_dir=None, *, specimens=None, test="itt"):
+def read_itt_curves(paths, specimens_dir=None, *, specimens=None, test="itt", rate_mm_min=None, sections=None,
+                    attach=True):
     """Read ITT curve CSVs (the contract's schema: ``specimen``, ``displacement_mm``, ``load_kN`` and condition
-    columns; ``test`` = itt when present; dense curves or sparse points) into a :class:`Dataset`.
+    columns; ``test`` = itt when present; dense curves or sparse points, a text ``point`` label allowed) into a
+    :class:`Dataset`. The CSV is read by the project's one measurement reader
+    (:func:`asphalt_dem.measurements.load`), which refuses displacements that go backwards, negative loads, a
+    condition that changes along a curve.
 
-    ``specimens_dir``: folder holding ``SPECIMEN.npz`` for every measured specimen; ``specimens``: a dict
-    {specimen id: Specimen} instead (API use). Every refusal is one :class:`InputError` naming file, specimen,
-    field and fix: a displacement that goes backwards, negative loads, a specimen without its .npz, a load
-    column evidently in N.
+    The DEM specimen of each measured one: ``specimens_dir`` (``DIR/SPECIMEN.npz``), ``specimens`` (a dict
+    {specimen id: Specimen}, API use) or ``sections`` (a :class:`diagnose.dem.sections.Sections`: synthetic
+    sections from a gradation, assigned per condition). ``rate_mm_min``: the lab plate speed of the
+    specimens whose file gives none (:func:`rate_rule`). Every refusal is one :class:`InputError` naming file,
+    specimen, field and fix; a specimen without its .npz and a load column evidently in N are refused here.
+    ``attach=False``: the measured curves only (no DEM specimens; the checks that need none).
     """
+    from asphalt_dem.measurements import load
+
     if isinstance(paths, (str, Path)):
         paths = [paths]
     paths = [Path(p) for p in paths]
     if not paths:
         raise InputError("no curve file given", field="CURVES.csv", fix="give the measured ITT curve CSV")
-    by_spec, cond_names, files = {}, [], []
-    for path in paths:
-        header, rows = _read_csv(path)
-        files.append(path)
-        for c in header:
-            if c not in SCHEMA and c not in TEXT_COLUMNS and c not in GEOMETRY_COLUMNS and c not in cond_names:
-                cond_names.append(c)
-        for row, rec in rows:
-            t = rec.get("test", "itt") or "itt"
-            if t.lower() != test:
-                continue
-            sid = rec["specimen"]
-            if sid in by_spec and by_spec[sid]["source"] != str(path):
-                raise InputError(f"specimen '{sid}' appears in two files ({by_spec[sid]['source']} and {path})",
-                                 path=path, field=f"row {row}, column specimen",
-                                 fix="give each measured specimen a unique id")
-            by_spec.setdefault(sid, {"source": str(path), "pts": []})["pts"].append((row, rec))
-    if not by_spec:
+    if test != "itt":
+        raise InputError(f"no reader for virtual test '{test}'", field="--dem", fix="use --dem itt")
+    if rate_mm_min is not None and not (math.isfinite(rate_mm_min) and rate_mm_min > 0):
+        raise InputError(f"{rate_mm_min:g} mm/min is not a plate speed", field="--rate-mm-min",
+                         fix="give the lab's plate speed in mm/min > 0 (IDEAL-CT: 50)")
+    m = load(paths)
+    if not m.itt:
         raise InputError(f"no {test} rows", path=", ".join(map(str, paths)), field="test",
                          fix=f"give rows with test = {test} (or no test column) and specimen,displacement_mm,load_kN")
+    cond_names = []
+    for c in m.itt:
+        cond_names.extend(k for k in c.conditions if k not in cond_names)
     out = []
-    for sid, item in by_spec.items():
-        pts, src = item["pts"], item["source"]
-        d = np.array([r["displacement_mm"] for _, r in pts], float)
-        f = np.array([r["load_kN"] for _, r in pts], float)
-        rws = [row for row, _ in pts]
-        back = np.flatnonzero(np.diff(d) < 0)
-        if back.size:
-            k = int(back[0]) + 1
-            raise InputError(f"specimen {sid}: displacement goes backwards ({d[k - 1]:g} then {d[k]:g} mm)",
-                             path=src, field=f"row {rws[k]}, column displacement_mm",
-                             fix="give each curve's points in loading order with non-decreasing displacement "
-                                 "(plate travel from the first contact, mm)")
-        if np.any(f < 0):
-            k = int(np.flatnonzero(f < 0)[0])
-            raise InputError(f"specimen {sid}: negative load {f[k]:g} kN", path=src,
-                             field=f"row {rws[k]}, column load_kN", fix="loads are compressive magnitudes in kN")
-        if np.any(d < 0):
-            k = int(np.flatnonzero(d < 0)[0])
-            raise InputError(f"specimen {sid}: negative displacement {d[k]:g} mm", path=src,
-                             field=f"row {rws[k]}, column displacement_mm", fix="measure plate travel from 0")
-        if len(d) < 2 or f.max() <= 0:
-            raise InputError(f"specimen {sid}: a curve needs at least two points and a positive peak",
-                             path=src, field="load_kN", fix="give the origin, the peak and post-peak points at least")
-        first = pts[0][1]
-        cond = {}
-        for c in cond_names:
-            vals = {r.get(c, math.nan) for _, r in pts}
-            vals = {v for v in vals if np.isfinite(v)}
-            if len(vals) > 1:
-                raise InputError(f"specimen {sid}: condition {c} changes along the curve ({sorted(vals)})",
-                                 path=src, field=f"column {c}", fix="a condition is one value per specimen")
-            cond[c] = vals.pop() if vals else math.nan
-        geo = {c: float(first[c]) for c in GEOMETRY_COLUMNS if c in first and np.isfinite(first[c])}
-        for c, v in geo.items():
-            if v <= 0:
-                raise InputError(f"specimen {sid}: {c} = {v:g} must be positive", path=src,
-                                 field=f"row {rws[0]}, column {c}", fix=f"give {c} of the lab specimen/test")
-        out.append(MeasuredSpecimen(sid, d, f, cond, geo, src, rws))
-    ds = Dataset(test, out, cond_names, files)
-    _attach_specimens(ds, specimens_dir, specimens)
-    _check_units(ds)
+    for c in m.itt:
+        geo = dict(c.test)
+        rate_src = "column rate_mm_min"
+        if "rate_mm_min" not in geo:
+            geo["rate_mm_min"], rate_src = ((float(rate_mm_min), "--rate-mm-min") if rate_mm_min is not None
+                                            else (DEFAULT_RATE_MM_MIN, "default"))
+        out.append(MeasuredSpecimen(c.specimen, c.displacement_mm, c.load_kN,
+                                    {k: c.conditions.get(k, math.nan) for k in cond_names}, geo, c.source,
+                                    list(c.rows), rate_source=rate_src))
+    ds = Dataset(test, out, cond_names, paths)
+    if sections is not None:
+        if specimens_dir is not None or specimens is not None:
+            raise InputError("two sources of DEM specimens", field="--synth-gradation",
+                             fix="give either --specimens DIR or --synth-gradation FILE[:COLUMN], not both")
+        if attach:
+            _check_units(ds, sections.size_mm)  # before any section is written
+            sections.attach(ds)
+    elif attach:
+        _attach_specimens(ds, specimens_dir, specimens)
+    if attach:
+        _check_units(ds)
     return ds
 
 
-def _read_csv(path):
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            rd = csv.reader(fh)
-            try:
-                header = [h.strip() for h in next(rd)]
-            except StopIteration:
-                raise InputError("the file is empty", path=path, fix="give a CSV with a header row") from None
-            raw = list(rd)
-    except FileNotFoundError:
-        raise InputError("no such file", path=path, fix="check the path of the curve CSV") from None
-    except UnicodeDecodeError:
-        raise InputError("not a text CSV file", path=path, fix="give a comma-separated text file") from None
-    if len(set(header)) != len(header):
-        dup = sorted({h for h in header if header.count(h) > 1})
-        raise InputError(f"duplicate column(s) {dup}", path=path, field="header", fix="name each column once")
-    for c in SCHEMA:
-        if c not in header:
-            raise InputError(f"missing column '{c}'", path=path, field="header",
-                             fix="an ITT curve file needs columns specimen,displacement_mm,load_kN")
-    rows = []
-    for i, cells in enumerate(raw, start=2):
-        if not any(c.strip() for c in cells):
-            continue
-        if len(cells) != len(header):
-            raise InputError(f"{len(cells)} cells but the header has {len(header)}", path=path, field=f"row {i}",
-                             fix="give one value per column (empty for a missing condition)")
-        rec = {}
-        for col, text in zip(header, (c.strip() for c in cells)):
-            if col in TEXT_COLUMNS:
-                rec[col] = text
-                continue
-            if text == "":
-                if col in SCHEMA:
-                    raise InputError("empty cell in a required column", path=path, field=f"row {i}, column {col}",
-                                     fix="fill in the value or remove the row")
-                rec[col] = math.nan
-                continue
-            try:
-                v = float(text)
-            except ValueError:
-                raise InputError(f"'{text}' is not a number", path=path, field=f"row {i}, column {col}",
-                                 fix="write a plain decimal number, or leave a condition cell empty") from None
-            if not math.isfinite(v):
-                raise InputError(f"'{text}' is not a finite number", path=path, field=f"row {i}, column {col}",
-                                 fix="remove the row or give a measured value")
-            rec[col] = v
-        if not rec.get("specimen"):
-            raise InputError("empty specimen id", path=path, field=f"row {i}, column specimen",
-                             fix="give every row the id of its specimen (the name of its .npz)")
-        rows.append((i, rec))
-    if not rows:
-        raise InputError("the file has a header but no data rows", path=path, fix="add the measured points")
-    return header, rows
+def rate_rule(ds):
+    """The plate speed of every specimen and where it came from (the rule: the file's per-specimen
+    ``rate_mm_min`` wins, else the command's ``--rate-mm-min``, else :data:`DEFAULT_RATE_MM_MIN`)."""
+    return {"rule": f"per-specimen column rate_mm_min, else --rate-mm-min, else {DEFAULT_RATE_MM_MIN:g} mm/min "
+                    "(IDEAL-CT, ASTM D8225)",
+            "by_specimen": {ms.specimen: {"rate_mm_min": float(ms.test["rate_mm_min"]),
+                                          "from": ms.rate_source}
+                            for ms in ds.specimens}}
 
 
 def _attach_specimens(ds, specimens_dir, specimens):
@@ -294,23 +223,25 @@ def _attach_specimens(ds, specimens_dir, specimens):
         ms.spec_hash = specimen_hash(ms.spec)
 
 
-def geometry(ms):
-    """(L, diameter_lab_mm, thickness_mm, rate_lab_mm_min): the lab ↔ DEM similarity of one specimen."""
-    d_dem = float(ms.spec.diameter_mm)
+def geometry(ms, dem_diameter_mm=None):
+    """(L, diameter_lab_mm, thickness_mm, rate_lab_mm_min): the lab ↔ DEM similarity of one specimen (the
+    DEM diameter: its specimen's, or ``dem_diameter_mm`` before it has one)."""
+    d_dem = float(ms.spec.diameter_mm if ms.spec is not None else dem_diameter_mm)
     d_lab = float(ms.test.get("diameter_mm", d_dem))
-    t = float(ms.test.get("thickness_mm", ms.spec.thickness_mm))
+    # (no DEM specimen yet: only the N-vs-kN check runs, and a section is 62 mm thick unless the file says)
+    t = float(ms.test.get("thickness_mm", ms.spec.thickness_mm if ms.spec is not None else 62.0))
     rate = float(ms.test.get("rate_mm_min", DEFAULT_RATE_MM_MIN))
     return d_lab / d_dem, d_lab, t, rate
 
 
-def _check_units(ds):
+def _check_units(ds, dem_diameter_mm=None):
     """A load column evidently in N: the peak is ~1000× what the lab's geometry can carry.
 
     The ITS = 2P/(π D t) of asphalt at room temperature is 0.1–10 MPa; a peak whose ITS comes out above
     200 MPa is a load in N, not kN (the same figure in kN would be 0.2 MPa, an ordinary value).
     """
     for ms in ds.specimens:
-        _, d_lab, t, _ = geometry(ms)
+        _, d_lab, t, _ = geometry(ms, dem_diameter_mm)
         its = 2.0 * ms.peak_kN * 1e3 / (math.pi * d_lab * 1e-3 * t * 1e-3) / 1e6
         if its > 200.0:
             k = ms.peak_index

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -96,3 +97,118 @@ def write_itt_csv(path, rows):
         for r in rows:
             w.writerow([r[c] if isinstance(r[c], str) else ("" if not math.isfinite(r[c]) else f"{r[c]:.7g}")
                         for c in cols])
+
+
+# ------------------------------------------------------------------------------ specimens from a gradation
+#: how a lab specimen larger than the section is represented (written into every output JSON that uses them)
+REPRESENTATION = (
+    "Each measured specimen runs on a synthetic section of the gradation (imaging.synth.make_section, truth "
+    "labels -> disks; dem2d.sections.synth_specimen) of diameter D_section (--synth-size-mm), at the lab's "
+    "thickness and the lab's strain rate (plate speed x D_section / D_lab, so every Deborah number is the lab's); "
+    "its curve is brought to the lab's size by geometric similarity: displacement x L and load x L with "
+    "L = D_lab / D_section (2D plane stress: force per thickness ~ stress x diameter). A 152.4 mm x 62 mm "
+    "IDEAL-CT specimen is thus a 100 mm (default) section, 62 mm thick, with L = 1.524. No size effect is "
+    "modelled: at the same disks and grains the full 152.4 mm section carries 30 % less peak load and peaks "
+    "9 % earlier than the 100 mm one scaled (measured once, lane 1 of the FHWA PTF data, docs/itt_vs_lab.md "
+    "'Size effect'); a calibration on scaled sections absorbs that into its strength factor.")
+
+
+def _spec_file_hash(path):
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+class GradationSections:
+    """DEM specimens for measured curves that have no section image (``--synth-gradation FILE[:COLUMN]``).
+
+    ``n`` sections per condition (replicate group of the curve file), seeds ``seed + n·g + k`` for the g-th
+    condition (conditions in sorted order of their values) and k = 0 … n−1, written to ``out_dir`` as
+    ``sec-cG-sSEED.npz`` by :func:`dem2d.sections.synth_specimens` (reused when the same gradation, seed and
+    options ask again). The measured specimens of a condition, in file order, get its sections round-robin
+    (the k-th specimen the section k mod n): deterministic for a given file and seed. A condition column
+    ``rap_pct`` sets the sections' RAP share (make_section's ``rap_pct``, % of the coarse aggregate); a section
+    is otherwise virgin. The gradation is read (and refused: no such file, no such column) when this object is
+    made, before any curve is read or any file written.
+    """
+
+    def __init__(self, arg, out_dir, *, n=3, size_mm=None, seed=1, disk_mm=None, min_grain_mm=None):
+        from asphalt_dem.errors import InputError
+        from dem2d.sections import DEFAULTS, read_gradation
+
+        if int(n) < 1:
+            raise InputError(f"{n} sections per condition", field="--synth-n", fix="use --synth-n 3 (at least 1)")
+        self.size_mm = float(DEFAULTS["diameter_mm"] if size_mm is None else size_mm)
+        self.disk_mm = float(DEFAULTS["disk_mm"] if disk_mm is None else disk_mm)
+        self.min_grain_mm = float(DEFAULTS["min_grain_mm"] if min_grain_mm is None else min_grain_mm)
+        for name, v in (("--synth-size-mm", self.size_mm), ("--synth-disk-mm", self.disk_mm)):
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(f"{v:g} mm is not a size", field=name, fix="give a positive size in mm")
+        if self.size_mm < 8 * self.disk_mm:
+            raise InputError(f"a {self.size_mm:g} mm section of {self.disk_mm:g} mm disks has too few disks",
+                             field="--synth-size-mm", fix=f"use at least {8 * self.disk_mm:g} mm (default 100)")
+        self.n, self.seed = int(n), int(seed)
+        self.out_dir = Path(out_dir)
+        self.gradation, self.source = read_gradation(arg)
+        self.arg = str(arg)
+        self.files = []
+        self.assignment = {}
+
+    def plan(self, ds):
+        """[(condition key, seeds, names, rap_pct, thickness_mm)] and {specimen: name}, without writing."""
+        groups = ds.groups()
+        keys = sorted(groups, key=lambda k: tuple((c, -math.inf if not np.isfinite(v) else v) for c, v in k))
+        plan, assign = [], {}
+        for g, key in enumerate(keys):
+            seeds = [self.seed + self.n * g + k for k in range(self.n)]
+            names = [f"sec-c{g + 1}-s{s}" for s in seeds]
+            rap = dict(key).get("rap_pct", 0.0)
+            rap = float(rap) if np.isfinite(rap) else 0.0
+            th = [ds.specimens[i].test.get("thickness_mm") for i in groups[key]]
+            th = [t for t in th if t]
+            plan.append((key, seeds, names, rap, float(np.mean(th)) if th else None))
+            for j, i in enumerate(groups[key]):
+                assign[ds.specimens[i].specimen] = names[j % self.n]
+        return plan, assign
+
+    def attach(self, ds):
+        """Write (or reuse) the sections and give every measured specimen its own."""
+        from asphalt_dem.errors import InputError
+        from dem2d.sections import DEFAULTS, synth_specimens
+        from imaging.specimen_io import load_specimen
+
+        plan, assign = self.plan(ds)
+        for key, _, _, rap, _ in plan:
+            if not 0.0 <= rap <= 100.0:
+                raise InputError(f"rap_pct = {rap:g} is not a share in %", path=ds.where, field="column rap_pct",
+                                 fix="give the RAP share of the aggregate in percent, 0-100")
+        made = {}
+        for key, seeds, names, rap, th in plan:
+            paths = synth_specimens(self.gradation, seeds, self.out_dir, names=names, source=self.source,
+                                    diameter_mm=self.size_mm, disk_mm=self.disk_mm, min_grain_mm=self.min_grain_mm,
+                                    rap_pct=rap, thickness_mm=th or DEFAULTS["thickness_mm"])
+            for name, seed, p in zip(names, seeds, paths):
+                sp = load_specimen(p)
+                made[name] = sp
+                self.files.append({"name": name, "path": str(p), "seed": seed, "sha256": _spec_file_hash(p),
+                                   "condition": {c: v for c, v in key}, "rap_pct": rap, "n_disks": int(sp.n),
+                                   "by_phase": sp.counts_by_phase()})
+        for ms in ds.specimens:
+            name = assign[ms.specimen]
+            ms.spec = made[name]
+            ms.spec_path = str(self.out_dir / f"{name}.npz")
+            ms.spec_hash = specimen_hash(ms.spec)
+        self.assignment = assign
+        return ds
+
+    def to_json(self):
+        return {"gradation": self.source, "n_per_condition": self.n, "size_mm": self.size_mm,
+                "disk_mm": self.disk_mm, "min_grain_mm": self.min_grain_mm, "seed": self.seed,
+                "seed_rule": "seed + n x (condition index, conditions in sorted order) + k, k = 0 .. n-1",
+                "assignment_rule": "round-robin within each condition, specimens in file order",
+                "directory": str(self.out_dir), "sections": self.files, "assignment": self.assignment,
+                "representation": REPRESENTATION}
