@@ -1,18 +1,32 @@
-"""Benchmark: ``diagnose --dem itt`` over 9 curves of ~3,000-disk specimens (3 RAP contents × 3 replicates,
-``interface:rap`` planted at 0.4 with stiffness × 0.6 and strength × 1.4, 2 % specimen scatter).
+"""Benchmark: ``diagnose --dem itt`` (calibrated base + every candidate of the ladder) over 9 engine-made curves
+of ~3,000-disk specimens: 3 RAP contents (10, 25, 40 %) × 3 replicates, ``interface:rap`` planted at × 0.4 with
+stiffness × 0.6 and strength × 1.4 (from sheng2020), 2 % specimen-to-specimen load scatter. Target: the
+diagnosis within 15 minutes on 2 cores.
 
-Prints the planted-curve runs, the diagnosis' runs and cache hits, the wall time of each phase and the
-answer; ``--json OUT`` writes them. The cache starts empty (a cold diagnosis) unless ``--cache DIR`` names a
-warm one; a second diagnosis over the same cache is timed too (``--rerun``) to show that a rerun is free.
+Each case is the same diagnosis from a cold start on one LocalCluster (started once, its time reported apart):
 
-    python bench/diagnose_dem.py --json /tmp/bench_dd.json [--workers 2] [--disks 3000] [--rerun]
+* ``new``: the project's runner, the content cache on (a run asked for twice — the calibrated base's runs reused
+  by the ladder, a Jacobian column that is a scan point — is run once);
+* ``reference`` (``--reference nocache``, default): the same diagnosis with the run cache disabled (every run
+  asked for is run; identical jobs inside one batch are still run once); ``--reference serial``: the cache on,
+  a one-worker cluster (serial execution); ``--reference none``: no reference.
+
+The runs' own CPU time (``time.process_time`` in each worker) is summed too: on a machine shared with other
+jobs the wall time measures the machine, the CPU time / workers what the diagnosis costs on idle cores.
+
+Printed: a table per stage (the batches' names: ``base``, ``score candidates``, ``refit +EFFECT``,
+``+EFFECT`` = the accepted refit's fresh Jacobian), runs, cache hits, wall time, runs/s, the workers' summed run
+time, and per case the total wall time, peak memory (main process and each worker, ru_maxrss) and the answer;
+the machine's load average before and after (the machine may be shared). ``--json OUT`` writes it all.
+
+    python bench/diagnose_dem.py [--quick] [--json OUT.json] [--workers 2] [--disks 3000] [--reference nocache]
 """
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
+import resource
 import sys
 import tempfile
 import time
@@ -23,78 +37,150 @@ _HERE = str(Path(__file__).resolve().parent)
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+TARGET_S = 15 * 60.0
+RAP = (10.0, 25.0, 40.0)
+PLANT = {"stiffness": math.log(0.6), "strength": math.log(1.4), "rap_mortar_strength": math.log(0.4)}
+
+
+def _specimens(disks, replicates):
+    from dem2d.fixture import make_disc_specimen
+
+    disk = 0.5
+    # a hex lattice of radius-r disks fills π/(2√3) of the disc: N ≈ 0.9069 (D/2)² / r²
+    D = round(2 * disk * math.sqrt(disks / 0.9069), 1)
+    grain = (2.0, 6.0) if D >= 40 else (1.5, 3.5)
+    items = []
+    for rap in RAP:
+        for k in range(replicates):
+            items.append((f"r{rap:g}-{k}", make_disc_specimen(D, disk, rap_pct=rap, seed=300 + int(rap) + k,
+                                                             grain_mm=grain, thickness_mm=50.0), {"rap_pct": rap}))
+    return D, items
+
+
+def _main_rss_mb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def run_case(name, runner, ds, start, log):
+    from diagnose.dem import diagnose_dem
+
+    t0 = time.perf_counter()
+    d = diagnose_dem(dataset=ds, params=start, runner=runner, log=log)
+    wall = time.perf_counter() - t0
+    j = d.to_json()
+    rss = runner.worker_peak_rss_mb() or {}
+    return {"case": name, "wall_s": wall, "runs": runner.stats["runs"], "cache_hits": runner.stats["cache_hits"],
+            "refused": runner.stats["refused"], "runs_per_s": runner.stats["runs"] / wall if wall > 0 else None,
+            "worker_run_s": sum(s["run_s"] for s in runner.stages.values()),
+            "worker_cpu_s": sum(s.get("cpu_s", 0.0) for s in runner.stages.values()),
+            "stages": {k: dict(v) for k, v in runner.stages.items()},
+            "peak_rss_mb": {"main": _main_rss_mb(), "workers": {str(k): v for k, v in rss.items()}},
+            "missing": j["missing"], "final_model": j["final_model"], "start_error": j["steps"][0]["error"],
+            "final_error": j["final_error"], "noise": {k: j["noise"][k] for k in ("peak_load_pct", "curve_pct")},
+            "final_factors": j["final_factors"]}
+
+
+def print_case(c):
+    print(f"\n{c['case']}: {c['wall_s']:.1f} s wall, {c['runs']} runs, {c['cache_hits']} cache hits, "
+          f"{c['refused']} refused, {c['runs_per_s']:.3f} runs/s; workers' run time {c['worker_run_s']:.1f} s "
+          f"(CPU {c['worker_cpu_s']:.1f} s); "
+          f"peak memory main {c['peak_rss_mb']['main']:.0f} MB, workers "
+          + ", ".join(f"{v:.0f}" for v in c["peak_rss_mb"]["workers"].values()) + " MB")
+    print(f"  {'stage':<34} {'jobs':>5} {'runs':>5} {'hits':>5} {'wall s':>8} {'runs/s':>7} {'run s':>8} {'CPU s':>8}")
+    for k, s in c["stages"].items():
+        rps = s["runs"] / s["wall_s"] if s["wall_s"] > 0 else float("nan")
+        print(f"  {k:<34} {s['jobs']:>5} {s['runs']:>5} {s['cache_hits']:>5} {s['wall_s']:>8.1f} {rps:>7.3f} "
+              f"{s['run_s']:>8.1f} {s.get('cpu_s', 0.0):>8.1f}")
+    e0, e = c["start_error"], c["final_error"]
+    print(f"  -> missing {c['missing']}; peak load error {e0['peak_load_pct']:.2f} -> {e['peak_load_pct']:.2f} %, curve "
+          f"{e0['curve_pct']:.2f} -> {e['curve_pct']:.2f} % (replicate scatter {c['noise']['peak_load_pct']:.2f} %, "
+          f"{c['noise']['curve_pct']:.2f} %)")
+
+
+def _partial(a, out, cases):
+    """Write what is measured so far (a long benchmark stopped by a timeout keeps its first case)."""
+    if a.json:
+        from asphalt_dem.fileio import write_json
+
+        write_json(a.json, {**out, "cases": cases, "partial": True, "load_average_now": os.getloadavg()})
+
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", help="write the measurements here")
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    ap.add_argument("--disks", type=int, default=3000, help="disks per specimen (about)")
-    ap.add_argument("--cache", help="run cache (default: a fresh temporary folder)")
-    ap.add_argument("--rerun", action="store_true", help="run the diagnosis a second time on the warm cache")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--disks", type=int, default=None, help="disks per specimen, about (default 3000; --quick 400)")
+    ap.add_argument("--quick", action="store_true", help="a small version: ~400-disk specimens")
+    ap.add_argument("--reference", choices=("nocache", "serial", "none"), default="nocache")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args()
+    disks = a.disks or (400 if a.quick else 3000)
 
-    from dem2d.fixture import make_disc_specimen
+    from dask.distributed import Client, LocalCluster
+
     from dem2d.params import load_params
-    from diagnose.dem import Runner, diagnose_dem, make_itt_set, read_itt_curves
+    from diagnose.dem import Runner, make_itt_set, read_itt_curves
 
-    disk = 0.5
-    # a hex lattice of radius-r disks fills π/(2√3) of the disc: N ≈ 0.9069 (D/2)² / r²
-    D = round(2 * disk * math.sqrt(a.disks / 0.9069), 1)
-    items = []
-    for rap in (10.0, 25.0, 40.0):
-        for k in range(3):
-            items.append((f"r{rap:g}-{k}", make_disc_specimen(D, disk, rap_pct=rap, seed=300 + int(rap) + k,
-                                                             grain_mm=(2.0, 6.0), thickness_mm=50.0),
-                          {"rap_pct": rap}))
+    load0 = os.getloadavg()
+    D, items = _specimens(disks, 3)
     n_disks = [int(((s.phase >= 1) & (s.phase <= 3)).sum()) for _, s, _ in items]
     start = load_params()
     tmp = tempfile.TemporaryDirectory()
-    cache = a.cache or tmp.name
-    out = {"diameter_mm": D, "disk_mm": disk, "n_disks": n_disks, "workers": a.workers, "cpu_count": os.cpu_count(),
-           "load_average_start": os.getloadavg()}
+    out = {"diameter_mm": D, "disk_mm": 0.5, "n_disks": n_disks, "workers": a.workers, "cpu_count": os.cpu_count(),
+           "load_average_start": load0, "target_s": TARGET_S, "reference": a.reference, "quick": a.quick}
     log = None if a.quiet else (lambda s: print(f"  {s}", file=sys.stderr))
-    with Runner(cache=cache, n_workers=a.workers, progress=not a.quiet) as runner:
-        t0 = time.perf_counter()
-        runner.client()
-        out["cluster_start_s"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        curves = os.path.join(tmp.name, "curves.csv")
-        make_itt_set(items, start, runner, tokens=["stiffness", "strength", "interface:rap"],
-                     values={"stiffness": math.log(0.6), "strength": math.log(1.4),
-                             "rap_mortar_strength": math.log(0.4)}, scatter=0.02, seed=7, path=curves)
-        out["planted_runs"] = dict(runner.stats)
-        out["planted_wall_s"] = time.perf_counter() - t0
-        ds = read_itt_curves(curves, specimens={k: s for k, s, _ in items})
-        before = dict(runner.stats)
-        t0 = time.perf_counter()
-        d = diagnose_dem(dataset=ds, params=start, runner=runner, log=log)
-        out["diagnose_wall_s"] = time.perf_counter() - t0
-        out["diagnose_runs"] = runner.stats["runs"] - before["runs"]
-        out["diagnose_cache_hits"] = runner.stats["cache_hits"] - before["cache_hits"]
-        out["diagnose_refused"] = runner.stats["refused"] - before["refused"]
-        j = d.to_json()
-        out.update(missing=j["missing"], final_model=j["final_model"], start_error=j["steps"][0]["error"],
-                   final_error=j["final_error"], noise={k: j["noise"][k] for k in ("peak_load_pct", "curve_pct")},
-                   final_factors=j["final_factors"], verdict=j["verdict"])
-        if a.rerun:
-            before = dict(runner.stats)
+    t0 = time.perf_counter()
+    cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True, dashboard_address=":0",
+                           silence_logs=40)
+    client = Client(cluster)
+    out["cluster_start_s"] = time.perf_counter() - t0
+    cases = []
+    try:
+        with Runner(client=client, progress=not a.quiet) as planter:
             t0 = time.perf_counter()
-            d2 = diagnose_dem(dataset=ds, params=start, runner=runner)
-            out["rerun_wall_s"] = time.perf_counter() - t0
-            out["rerun_runs"] = runner.stats["runs"] - before["runs"]
-            out["rerun_same_answer"] = d2.missing == d.missing
+            curves = os.path.join(tmp.name, "curves.csv")
+            make_itt_set(items, start, planter, tokens=["stiffness", "strength", "interface:rap"], values=PLANT,
+                         scatter=0.02, seed=7, path=curves)
+            out["planted"] = {"runs": planter.stats["runs"], "wall_s": time.perf_counter() - t0}
+        ds = read_itt_curves(curves, specimens={k: s for k, s, _ in items})
+        with Runner(cache=os.path.join(tmp.name, "cache"), client=client, progress=not a.quiet) as r:
+            cases.append(run_case("new", r, ds, start, log))
+        print_case(cases[-1])
+        _partial(a, out, cases)
+        if a.reference == "nocache":
+            with Runner(cache=False, client=client, progress=not a.quiet) as r:
+                cases.append(run_case("reference: run cache disabled", r, ds, start, log))
+            print_case(cases[-1])
+    finally:
+        client.close()
+        cluster.close()
+    if a.reference == "serial":
+        cl1 = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=40)
+        c1 = Client(cl1)
+        try:
+            with Runner(cache=os.path.join(tmp.name, "cache-serial"), client=c1, progress=not a.quiet) as r:
+                cases.append(run_case("reference: serial (1 worker)", r, ds, start, log))
+        finally:
+            c1.close()
+            cl1.close()
+        print_case(cases[-1])
+    out["cases"] = cases
     out["load_average_end"] = os.getloadavg()
-    print(f"{len(items)} specimens of {min(n_disks)}–{max(n_disks)} disks (D = {D} mm), {a.workers} workers; "
-          f"load average at start {out['load_average_start'][0]:.1f}, at end {out['load_average_end'][0]:.1f}")
-    print(f"planted curves: {out['planted_runs']['runs']} runs, {out['planted_wall_s']:.1f} s")
-    print(f"diagnose: {out['diagnose_runs']} runs, {out['diagnose_cache_hits']} cache hits, "
-          f"{out['diagnose_refused']} refused, {out['diagnose_wall_s']:.1f} s -> missing {out['missing']}")
-    print(f"  peak load error {out['start_error']['peak_load_pct']:.2f} -> {out['final_error']['peak_load_pct']:.2f} %, "
-          f"curve {out['start_error']['curve_pct']:.2f} -> {out['final_error']['curve_pct']:.2f} % "
-          f"(replicate scatter {out['noise']['peak_load_pct']:.2f} %, {out['noise']['curve_pct']:.2f} %)")
-    if a.rerun:
-        print(f"rerun on the warm cache: {out['rerun_runs']} runs, {out['rerun_wall_s']:.1f} s")
+    new = cases[0]
+    print(f"\n{len(items)} specimens of {min(n_disks)}-{max(n_disks)} disks (D = {D} mm), {a.workers} workers, "
+          f"{os.cpu_count()} cores; cluster start {out['cluster_start_s']:.1f} s; planted curves "
+          f"{out['planted']['runs']} runs, {out['planted']['wall_s']:.1f} s; load average (1/5/15 min) at start "
+          + "/".join(f"{x:.1f}" for x in load0) + ", at end " + "/".join(f"{x:.1f}" for x in out["load_average_end"])
+          + " (a shared machine: other developers' jobs run beside this one)")
+    for c in cases:
+        print(f"  {c['case']:<32} {c['wall_s']:8.1f} s  {c['runs']:5d} runs  {c['cache_hits']:5d} cache hits  "
+              f"runs' CPU {c['worker_cpu_s']:8.1f} s (/{a.workers} workers: {c['worker_cpu_s'] / a.workers:7.1f} s)  "
+              f"-> missing {c['missing']}")
+    if len(cases) > 1:
+        print(f"  new / reference wall time: {new['wall_s'] / cases[1]['wall_s']:.2f}")
+    if not a.quick and disks >= 3000:
+        print(f"  target {TARGET_S / 60:.0f} min: {'met' if new['wall_s'] <= TARGET_S else 'NOT met'} "
+              f"({new['wall_s'] / 60:.1f} min)")
     if a.json:
         from asphalt_dem.fileio import write_json
 

@@ -34,16 +34,20 @@ def run_key(spec_hash, params, settings):
 
 
 class RunCache:
-    """``get(key)`` → stored result or None; ``put(key, result)``. ``directory=None``: in memory only."""
+    """``get(key)`` → stored result or None; ``put(key, result)``. ``directory=None``: in memory only;
+    ``enabled=False``: no cache at all (every get misses, nothing is kept)."""
 
-    def __init__(self, directory=None):
-        self.dir = Path(directory) if directory is not None else None
+    def __init__(self, directory=None, enabled=True):
+        self.dir = Path(directory) if directory is not None and enabled else None
+        self.enabled = bool(enabled)
         self.mem = {}
 
     def _path(self, key):
         return self.dir / key[:2] / f"{key}.json"
 
     def get(self, key):
+        if not self.enabled:
+            return None
         if key in self.mem:
             return self.mem[key]
         if self.dir is None:
@@ -59,6 +63,8 @@ class RunCache:
         return r
 
     def put(self, key, result):
+        if not self.enabled:
+            return
         self.mem[key] = result
         if self.dir is not None:
             write_json(self._path(key), result)

@@ -38,7 +38,7 @@ def execute(test_name, spec, params, settings):
 
     from .protocol import get_test
 
-    t0 = _t.perf_counter()
+    t0, c0 = _t.perf_counter(), _t.process_time()
     try:
         r = get_test(test_name, itt_options=settings.get("itt_options")).simulate(spec, params, settings)
         r["status"] = "ok"
@@ -49,19 +49,25 @@ def execute(test_name, spec, params, settings):
     except FloatingPointError as e:
         r = {"status": "refused", "reason": f"floating-point error: {e}"}
     r["wall_s"] = _t.perf_counter() - t0
+    r["cpu_s"] = _t.process_time() - c0  # the run's own CPU time: what it costs on an idle core
     return r
 
 
 class Runner:
     """Runs batches of :class:`Job` through the cache and Dask.
 
-    ``cache``: a folder (or None for memory only); ``scheduler``: a Dask scheduler address (None: a
-    LocalCluster of ``n_workers`` single-threaded processes, default: the machine's cores); ``progress``:
-    a tqdm bar over runs on stderr.
+    ``cache``: a folder (or None for memory only; ``False``: no cache at all, every run asked for is run — the
+    benchmark's reference); ``scheduler``: a Dask scheduler address (None: a LocalCluster of ``n_workers``
+    single-threaded processes, default: the machine's cores); ``progress``: a tqdm bar over runs on stderr.
+
+    ``stats``: runs, cache hits, refused runs, wall time in batches; ``stages``: the same per stage (the part
+    of each batch's ``desc`` before ": ", e.g. ``base``, ``score candidates``, ``refit +interface:rap``) with the
+    workers' summed run time (``run_s``).
     """
 
     def __init__(self, cache=None, scheduler=None, n_workers=None, progress=True, client=None):
-        self.cache = cache if isinstance(cache, RunCache) else RunCache(cache)
+        self.cache = cache if isinstance(cache, RunCache) else RunCache(None if cache is False else cache,
+                                                                         enabled=cache is not False)
         self.scheduler = scheduler
         self.n_workers = n_workers or (os.cpu_count() or 1)
         self.progress = progress
@@ -69,6 +75,7 @@ class Runner:
         self._cluster = None
         self._own = client is None
         self.stats = {"runs": 0, "cache_hits": 0, "refused": 0, "run_wall_s": 0.0, "batches": 0}
+        self.stages = {}
 
     # ---- the cluster
     def client(self):
@@ -82,6 +89,12 @@ class Runner:
                                              dashboard_address=":0", silence_logs=40)
                 self._client = Client(self._cluster)
         return self._client
+
+    def worker_peak_rss_mb(self):
+        """{worker: peak resident memory (MB)} of the cluster's workers (None before it started)."""
+        if self._client is None:
+            return None
+        return self._client.run(_peak_rss_mb)
 
     def close(self):
         if self._own:
@@ -104,11 +117,18 @@ class Runner:
         keys = [j.key for j in jobs]
         out = [None] * len(jobs)
         todo = {}
+        st = self.stages.setdefault(desc.split(": ", 1)[0], {"batches": 0, "jobs": 0, "runs": 0, "cache_hits": 0,
+                                                             "refused": 0, "wall_s": 0.0, "run_s": 0.0,
+                                                             "cpu_s": 0.0})
+        st["batches"] += 1
+        st["jobs"] += len(jobs)
+        t_batch = time.perf_counter()
         for i, k in enumerate(keys):
             r = self.cache.get(k)
             if r is not None:
                 out[i] = r
                 self.stats["cache_hits"] += 1
+                st["cache_hits"] += 1
             else:
                 todo.setdefault(k, []).append(i)
         self.stats["batches"] += 1
@@ -136,6 +156,10 @@ class Runner:
                     self.cache.put(k, r)
                     self.stats["runs"] += 1
                     self.stats["refused"] += r.get("status") != "ok"
+                    st["runs"] += 1
+                    st["refused"] += r.get("status") != "ok"
+                    st["run_s"] += float(r.get("wall_s", 0.0))
+                    st["cpu_s"] += float(r.get("cpu_s", 0.0))
                     for i in todo[k]:
                         out[i] = r
                     if bar is not None:
@@ -144,4 +168,11 @@ class Runner:
                 if bar is not None:
                     bar.close()
             self.stats["run_wall_s"] += time.perf_counter() - t0
+        st["wall_s"] += time.perf_counter() - t_batch
         return out
+
+
+def _peak_rss_mb():
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
