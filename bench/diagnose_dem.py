@@ -64,15 +64,16 @@ def _main_rss_mb():
 def run_case(name, runner, ds, start, log):
     from diagnose.dem import diagnose_dem
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     d = diagnose_dem(dataset=ds, params=start, runner=runner, log=log)
-    wall = time.perf_counter() - t0
+    wall, main_cpu = time.perf_counter() - t0, time.process_time() - c0
     j = d.to_json()
     rss = runner.worker_peak_rss_mb() or {}
     return {"case": name, "wall_s": wall, "runs": runner.stats["runs"], "cache_hits": runner.stats["cache_hits"],
             "refused": runner.stats["refused"], "runs_per_s": runner.stats["runs"] / wall if wall > 0 else None,
             "worker_run_s": sum(s["run_s"] for s in runner.stages.values()),
             "worker_cpu_s": sum(s.get("cpu_s", 0.0) for s in runner.stages.values()),
+            "main_cpu_s": main_cpu,
             "stages": {k: dict(v) for k, v in runner.stages.items()},
             "peak_rss_mb": {"main": _main_rss_mb(), "workers": {str(k): v for k, v in rss.items()}},
             "missing": j["missing"], "final_model": j["final_model"], "start_error": j["steps"][0]["error"],
@@ -83,7 +84,7 @@ def run_case(name, runner, ds, start, log):
 def print_case(c):
     print(f"\n{c['case']}: {c['wall_s']:.1f} s wall, {c['runs']} runs, {c['cache_hits']} cache hits, "
           f"{c['refused']} refused, {c['runs_per_s']:.3f} runs/s; workers' run time {c['worker_run_s']:.1f} s "
-          f"(CPU {c['worker_cpu_s']:.1f} s); "
+          f"(CPU {c['worker_cpu_s']:.1f} s), main process CPU {c['main_cpu_s']:.1f} s (fits, scheduler); "
           f"peak memory main {c['peak_rss_mb']['main']:.0f} MB, workers "
           + ", ".join(f"{v:.0f}" for v in c["peak_rss_mb"]["workers"].values()) + " MB")
     print(f"  {'stage':<34} {'jobs':>5} {'runs':>5} {'hits':>5} {'wall s':>8} {'runs/s':>7} {'run s':>8} {'CPU s':>8}")
@@ -97,12 +98,33 @@ def print_case(c):
           f"{c['noise']['curve_pct']:.2f} %)")
 
 
-def _partial(a, out, cases):
-    """Write what is measured so far (a long benchmark stopped by a timeout keeps its first case)."""
+def _idle(c, workers):
+    """What the case would take on idle cores: the runs' CPU time spread over the workers, plus the main
+    process' CPU time (fits, Dask scheduler; it overlaps the runs in part, so this is an upper estimate)."""
+    return c["worker_cpu_s"] / workers + c["main_cpu_s"]
+
+
+def _partial(a, out, cases, running=None):
+    """Write what is measured so far (a long benchmark stopped by a timeout keeps its stages so far)."""
     if a.json:
         from asphalt_dem.fileio import write_json
 
-        write_json(a.json, {**out, "cases": cases, "partial": True, "load_average_now": os.getloadavg()})
+        write_json(a.json, {**out, "cases": cases + ([running] if running else []), "partial": True,
+                            "load_average_now": os.getloadavg()})
+
+
+def _every(seconds, fn):
+    """Call ``fn`` every ``seconds`` in a daemon thread until the returned event is set."""
+    import threading
+
+    ev = threading.Event()
+
+    def loop():
+        while not ev.wait(seconds):
+            fn()
+
+    threading.Thread(target=loop, daemon=True).start()
+    return ev
 
 
 def main():
@@ -144,7 +166,12 @@ def main():
             out["planted"] = {"runs": planter.stats["runs"], "wall_s": time.perf_counter() - t0}
         ds = read_itt_curves(curves, specimens={k: s for k, s, _ in items})
         with Runner(cache=os.path.join(tmp.name, "cache"), client=client, progress=not a.quiet) as r:
-            cases.append(run_case("new", r, ds, start, log))
+            stop = _every(60.0, lambda: _partial(a, out, cases, {"case": "new", "running": True,
+                                                                 "stages": {k: dict(v) for k, v in r.stages.items()}}))
+            try:
+                cases.append(run_case("new", r, ds, start, log))
+            finally:
+                stop.set()
         print_case(cases[-1])
         _partial(a, out, cases)
         if a.reference == "nocache":
@@ -174,13 +201,14 @@ def main():
           + " (a shared machine: other developers' jobs run beside this one)")
     for c in cases:
         print(f"  {c['case']:<32} {c['wall_s']:8.1f} s  {c['runs']:5d} runs  {c['cache_hits']:5d} cache hits  "
-              f"runs' CPU {c['worker_cpu_s']:8.1f} s (/{a.workers} workers: {c['worker_cpu_s'] / a.workers:7.1f} s)  "
+              f"idle-core estimate {_idle(c, a.workers):7.1f} s  "
               f"-> missing {c['missing']}")
     if len(cases) > 1:
         print(f"  new / reference wall time: {new['wall_s'] / cases[1]['wall_s']:.2f}")
     if not a.quick and disks >= 3000:
-        print(f"  target {TARGET_S / 60:.0f} min: {'met' if new['wall_s'] <= TARGET_S else 'NOT met'} "
-              f"({new['wall_s'] / 60:.1f} min)")
+        print(f"  target {TARGET_S / 60:.0f} min: wall time {new['wall_s'] / 60:.1f} min "
+              f"({'met' if new['wall_s'] <= TARGET_S else 'NOT met'} on this machine as loaded), idle-core estimate "
+              f"{_idle(new, a.workers) / 60:.1f} min ({'met' if _idle(new, a.workers) <= TARGET_S else 'NOT met'})")
     if a.json:
         from asphalt_dem.fileio import write_json
 
