@@ -121,7 +121,10 @@ def _every(seconds, fn):
 
     def loop():
         while not ev.wait(seconds):
-            fn()
+            try:
+                fn()
+            except RuntimeError:  # a stage added while it was copied: the next minute writes it
+                pass
 
     threading.Thread(target=loop, daemon=True).start()
     return ev
