@@ -113,16 +113,6 @@ REPRESENTATION = (
     "'Size effect'); a calibration on scaled sections absorbs that into its strength factor.")
 
 
-def _spec_file_hash(path):
-    import hashlib
-
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 class GradationSections:
     """DEM specimens for measured curves that have no section image (``--synth-gradation FILE[:COLUMN]``).
 
@@ -179,6 +169,7 @@ class GradationSections:
         """Write (or reuse) the sections and give every measured specimen its own."""
         from asphalt_dem.errors import InputError
         from dem2d.sections import DEFAULTS, synth_specimens
+        from imaging._io import file_sha256
         from imaging.specimen_io import load_specimen
 
         plan, assign = self.plan(ds)
@@ -194,7 +185,7 @@ class GradationSections:
             for name, seed, p in zip(names, seeds, paths):
                 sp = load_specimen(p)
                 made[name] = sp
-                self.files.append({"name": name, "path": str(p), "seed": seed, "sha256": _spec_file_hash(p),
+                self.files.append({"name": name, "path": str(p), "seed": seed, "sha256": file_sha256(p),
                                    "condition": {c: v for c, v in key}, "rap_pct": rap, "n_disks": int(sp.n),
                                    "by_phase": sp.counts_by_phase()})
         for ms in ds.specimens:
