@@ -72,6 +72,8 @@ class SegmentParams:
     separation: str = "auto"      # touching stones: 'concavity' (contacts where the mask is notched), 'neck', or
     #                               'auto': concavity when stones cover > 70 % of the specimen, else neck
     concavity: float = 0.6        # ... notch level of a contact (imaging._grains.CONCAVITY for masks: 0.55)
+    size_prior: object = "auto"   # dense packings: split merged-looking pieces by the typical stone area
+    #                               (imaging._dense); 'auto': where the stones cover >= 83 %, True, False
 
 
 @njit()
@@ -297,16 +299,32 @@ def _hysteresis(low, core):
 
 
 def _grow_labels(seed, allowed, steps):
-    """Grow integer labels ``seed`` (0 none) into ``allowed`` pixels by up to ``steps`` 3×3 dilations."""
-    g = seed.astype(np.float32)
+    """Grow integer labels ``seed`` (0 none) into ``allowed`` pixels by up to ``steps`` 3×3 dilations
+    (each new pixel takes the largest label among its 8 neighbours). Dilated in the narrowest type that
+    holds the labels (uint8 phases, uint16 grain ids: exact, and 2-4× less memory than float32); only
+    the rows and columns of the allowed pixels (plus the steps) are dilated."""
+    seed = np.asarray(seed)
+    out = seed.astype(np.int32)
+    rr = np.flatnonzero(allowed.any(axis=1))
+    if rr.size == 0 or steps <= 0:
+        return out
+    cc = np.flatnonzero(allowed.any(axis=0))
+    k = int(steps) + 1
+    r0, r1 = max(rr[0] - k, 0), min(rr[-1] + k + 1, seed.shape[0])
+    c0, c1 = max(cc[0] - k, 0), min(cc[-1] + k + 1, seed.shape[1])
+    top = int(seed[r0:r1, c0:c1].max()) if seed.size else 0
+    dt = np.uint8 if top <= 255 else (np.uint16 if top <= 65535 else np.float32)
+    g = seed[r0:r1, c0:c1].astype(dt)
+    alw = allowed[r0:r1, c0:c1]
     ker = np.ones((3, 3), np.uint8)
     for _ in range(int(steps)):
         d = cv2.dilate(g, ker)
-        new = (g == 0) & allowed & (d > 0)
+        new = (g == 0) & alw & (d > 0)
         if not new.any():
             break
         g[new] = d[new]
-    return g.astype(np.int32)
+    out[r0:r1, c0:c1] = g
+    return out
 
 
 RAP_MODES = ("default", "auto", "none")
@@ -478,7 +496,11 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
     scores = {}
     from ._grains import choose_method
 
-    sep = choose_method(p.separation, float(np.count_nonzero(stone)) / max(int(np.count_nonzero(mask)), 1))
+    from ._dense import PHOTO_PRIOR_COVERAGE
+
+    cover = float(np.count_nonzero(stone)) / max(int(np.count_nonzero(mask)), 1)
+    sep = choose_method(p.separation, cover)
+    prior = sep == "concavity" and (cover >= PHOTO_PRIOR_COVERAGE if p.size_prior == "auto" else bool(p.size_prior))
     info["separation"] = sep
     if p.tone_split and image.ndim == 3:
         # colour flattened by the same lighting field; touching stones of different tone are split
@@ -497,13 +519,13 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
             interior = cv2.erode(stone.astype(np.uint8), _disk(2)) > 0
             cut = stone & ~(interior & (grad > p.edge_cut))
         grains = split_by_tone(cut, rgb, tone_z=p.tone_z, neck_ratio=p.neck_ratio, frag_px=frag_px,
-                               rule=sep, concavity=p.concavity, scores=scores)
+                               rule=sep, concavity=p.concavity, scores=scores, size_prior=prior)
         if p.edge_cut > 0:
             grains = _grow_labels(grains, stone & (grains == 0), 4)
     else:
         if p.tone_split:
             grains = split_by_tone(stone, g, tone_z=p.tone_z, neck_ratio=p.neck_ratio, frag_px=frag_px,
-                                   rule=sep, concavity=p.concavity, scores=scores)
+                                   rule=sep, concavity=p.concavity, scores=scores, size_prior=prior)
         else:
             grains, _, sc = separate_grains(np.where(stone, 2, 0).astype(np.uint8), pixel_mm, method=sep,
                                             concavity=p.concavity, return_scores=True)

@@ -1,7 +1,7 @@
 """Macroscopic viscoelastic parameters → contact parameters (2D disks, 3D spheres) and back.
 
-Owned by the dem3d helper; dem2d may use it. Everything is SI: moduli Pa, viscosities Pa·s, contact
-stiffnesses N/m, contact viscosities N·s/m, lengths m.
+Used by both DEMs (dem3d/dsr.py, dem3d/dynmod.py, dem2d/mortar.py). Everything is SI: moduli Pa,
+viscosities Pa·s, contact stiffnesses N/m, contact viscosities N·s/m, lengths m.
 
 The conversion is a length: a bar of modulus E, cross-section A and length L is a spring
 k = α·E·A/L (the capsule–asphalt study's contact calibration, with its scaling coefficient α) and a
@@ -182,11 +182,6 @@ def shear_to_tensile(params_G, poisson=0.5):
     """Macroscopic shear Burgers → tensile Burgers, E = 2(1+ν)G element by element (ν constant)."""
     p = burgers_macro(params_G)
     return {k: 2.0 * (1.0 + poisson) * v for k, v in p.items()}
-
-
-def elastic_filler_contact(E_Pa, d_m, lattice="sc", mode="normal", alpha=1.0):
-    """Filler–filler elastic spring (Lin et al. Eq. 6.2: k = E·A/L), N/m."""
-    return _positive("E_Pa", E_Pa) * sphere_length_factor(d_m, lattice, mode, alpha)
 
 
 def bitumen_filler_contact(burgers_contact, k_filler):  # (also a gk dict: lists K, C are doubled alike)

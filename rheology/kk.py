@@ -18,7 +18,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import nnls
+
+from .timedomain import nnls_fit
+
+from asphalt_dem.replicates import frequency_groups
 
 
 @dataclass
@@ -53,19 +56,16 @@ def free_spectrum_fit(omega, G, per_decade=8, margin=2.0):
     tau = 1.0 / np.logspace(lo, hi, int((hi - lo) * per_decade) + 1)
     iwt = 1j * omega[:, None] * tau[None, :]
     cols = np.concatenate([np.ones((len(omega), 1)), iwt / (1.0 + iwt)], axis=1)
-    sc = np.abs(G)[:, None]
-    A = np.concatenate([(cols / sc).real, (cols / sc).imag])
-    b = np.concatenate([(G / sc[:, 0]).real, (G / sc[:, 0]).imag])
-    c, _ = nnls(A, b, maxiter=100 * A.shape[1])
+    c = nnls_fit(cols, G, 100)
     return cols @ c, tau, c
 
 
 def booij_thoone(omega, mod, phase):
     """Mean |δ − 90°·dlog|G*|/dlogω| of an isotherm (replicates averaged), degrees."""
-    lw = np.round(np.log10(omega), 6)
-    u, inv = np.unique(lw, return_inverse=True)
-    if len(u) < 3:
+    inv = frequency_groups(omega)  # replicates: asphalt_dem.replicates' frequency rule
+    if inv.max() < 2:
         return float("nan")
+    u = np.bincount(inv, np.log10(omega)) / np.bincount(inv)
     lg = np.bincount(inv, np.log10(mod)) / np.bincount(inv)
     ph = np.bincount(inv, phase) / np.bincount(inv)
     slope = np.gradient(lg, u)
@@ -74,11 +74,11 @@ def booij_thoone(omega, mod, phase):
 
 def superposition_check(sweep, tol_pct=5.0, tol_deg=1.5):
     """Time–temperature superposition test: per specimen, the isotherms are shifted by model-free
-    horizontal shifts (:func:`rheology.tts.model_free_shifts`) and ONE free spectrum is fitted to the
+    horizontal shifts (:func:`rheology.isotherms.model_free_shifts`) and ONE free spectrum is fitted to the
     whole master curve.  Where it cannot follow the data (typically the phase: separate branches in
     the Black diagram), the material is thermorheologically complex and no LVE model with a single
     shift per temperature fits it to within the noise."""
-    from .tts import model_free_shifts
+    from .isotherms import model_free_shifts
 
     per, bad = [], []
     for spec in dict.fromkeys(sweep.specimen.tolist()):
@@ -121,7 +121,7 @@ def kk_check(sweep, tol_pct=5.0, tol_deg=1.5, tts_tol_deg=1.0):
         m = np.flatnonzero((sweep.temperature_C == T) & (sweep.specimen == spec))
         w = sweep.omega[m]
         G = sweep.complex_modulus[m]
-        if len(np.unique(np.round(np.log10(w), 6))) < 3:
+        if frequency_groups(w).max() < 2:
             per.append({"temperature_C": float(T), "specimen": str(spec), "n": int(len(m)), "checked": False,
                         "reason": "fewer than 3 frequencies"})
             continue

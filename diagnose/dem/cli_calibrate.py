@@ -6,8 +6,6 @@ from pathlib import Path
 
 import numpy as np
 
-HELP = "fit DEM factors (stiffness, strength, effect parameters) to measured ITT curves"
-
 
 def add_dem_inputs(p, prefix=""):
     """The DEM specimens' second source and the test's rate, shared by ``calibrate`` and ``diagnose --dem``."""

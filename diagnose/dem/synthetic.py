@@ -170,7 +170,7 @@ class GradationSections:
         from asphalt_dem.errors import InputError
         from dem2d.sections import DEFAULTS, synth_specimens
         from imaging._io import file_sha256
-        from imaging.specimen_io import load_specimen
+        from asphalt_dem.specimen_io import load_specimen
 
         plan, assign = self.plan(ds)
         for key, _, _, rap, _ in plan:

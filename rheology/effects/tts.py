@@ -5,23 +5,14 @@
 ``tts:free``           — one free log10 a_T per temperature (Tref's is 0).
 Shifts are fitted jointly with the base model.  C2 is kept above Tref − Tmin (no singularity in
 the data range) by its bounds and transform.  Initial values come from model-free shifting of the
-isotherms (:func:`rheology.tts.model_free_shifts`) and a least-squares WLF/Arrhenius fit to them.
+isotherms (:func:`rheology.isotherms.model_free_shifts`, given by the fit as ``ctx["free_shifts"]``)
+and a least-squares WLF/Arrhenius fit to them (:func:`fit_law`).
 """
 import numpy as np
 
 from ..params import Param
+from ..isotherms import R, arrhenius, fit_law, wlf  # noqa: F401  (the shift laws live in rheology.isotherms)
 from . import Effect, register
-
-R = 8.314462618
-
-
-def wlf(T, Tref, C1, C2):
-    dT = np.asarray(T, float) - Tref
-    return -C1 * dT / (C2 + dT)
-
-
-def arrhenius(T, Tref, Ea):
-    return Ea / (R * np.log(10.0)) * (1.0 / (np.asarray(T, float) + 273.15) - 1.0 / (Tref + 273.15))
 
 
 def temp_name(T):
@@ -36,6 +27,11 @@ class TTS(Effect):
     meaning = "time–temperature superposition: every temperature is the same material at a shifted time scale"
     needs = "at least two test temperatures (column temperature_C)"
     signature = "curves at several temperatures collapse on one master curve"
+    verdict = ("curves at different temperatures are shifted copies of one master curve: time–temperature "
+               "superposition was missing")
+    params_from_data = True  # the reference temperature and (tts:free) the data's temperatures
+    temperature_shift = True
+    acts_in_frequency = True
 
     def __init__(self, arg=None, index=1):
         law = (arg or "wlf").lower()
@@ -88,8 +84,6 @@ class TTS(Effect):
         return out
 
     def guess(self, w, G, ctx):
-        from ..tts import fit_law
-
         shifts = ctx.get("free_shifts")
         if shifts is None:
             return {}

@@ -212,7 +212,7 @@ def test_refuses_synth_options_without_a_gradation_and_bad_counts(tmp_path, caps
 
 def test_refuses_a_curve_without_its_npz_and_backward_displacement(tmp_path, capsys, small_curves):
     """(also in test_dem.py for calibrate; here through diagnose --dem, which reads the same way)"""
-    from imaging.specimen_io import save_specimen
+    from asphalt_dem.specimen_io import save_specimen
     from dem2d.fixture import make_disc_specimen
 
     p, rows = small_curves

@@ -4,8 +4,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-HELP = "indirect tensile test of a disk specimen in the bonded 2D DEM"
-
 
 def add_arguments(p):
     from . import params as prm
@@ -34,7 +32,7 @@ def add_arguments(p):
 
 def run(args):
     from asphalt_dem.errors import InputError
-    from imaging.specimen_io import load_specimen
+    from asphalt_dem.specimen_io import load_specimen
 
     from .itt import run_itt
 
