@@ -1,11 +1,14 @@
-"""diagnose.dem: calibrate the DEM on engine-made ITT curves and find a planted effect (#12).
+"""diagnose.dem: calibrate the DEM on engine-made ITT curves; the null set names nothing (#12).
+
+The sets and fixtures: tests/diagnose/_dem_sets.py; the planted-effect diagnosis and the second planted
+calibration: test_dem_planted.py (a module of its own, so pytest-xdist runs it beside this one).
 
 Specimens are small lattice discs (dem2d.fixture, 22 mm of 0.5 mm disks, ~380 disks) with RAP at five
 contents, two replicates each; "measured" curves are made by the engine with planted factors and 2 % of
 specimen-to-specimen load scatter. Runs go through one LocalCluster of two workers and one run cache for the
 whole module (the null set's calibration is the diagnosis' base: its runs are reused from the cache).
-Every calibration starts from sheng2020, the ladder's start: the null set's (planted stiffness 0.6, strength 1.4,
-ten specimens) and a second planted case on four of the specimens (1.5, 0.75: the other side of the start).
+Every calibration starts from sheng2020, the ladder's start (here the null set's: planted stiffness 0.6,
+strength 1.4, ten specimens).
 """
 from __future__ import annotations
 
@@ -20,107 +23,7 @@ import pytest
 from asphalt_dem import cli
 from asphalt_dem.errors import InputError
 
-PLANT = {"stiffness": math.log(0.6), "strength": math.log(1.4)}
-# five RAP contents, 0 % among them: interface:rap acts only where RAP-mortar bonds exist, strength:rap_pct moves
-# every content along exp(c x) - the condition means tell them apart only with more conditions than the base
-# and the effect have parameters, and the condition-level test needs replicate degrees of freedom (S - G = 5)
-RAP_LEVELS = (0.0, 10.0, 20.0, 30.0, 40.0)
-
-
-@pytest.fixture(scope="module")
-def runner(tmp_path_factory):
-    from diagnose.dem import Runner
-
-    # ASPHALT_DEM_TEST_CACHE: a run cache kept across sessions, for reruns while developing (runs are keyed by
-    # specimen, parameters, settings and the cache VERSION); by default a fresh one per session
-    r = Runner(cache=os.environ.get("ASPHALT_DEM_TEST_CACHE") or tmp_path_factory.mktemp("dem-cache"), n_workers=2,
-               progress=False)
-    yield r
-    r.close()
-
-
-@pytest.fixture(scope="module")
-def items():
-    from dem2d.fixture import make_disc_specimen
-
-    out = []
-    for rap in RAP_LEVELS:
-        for k in range(2):
-            out.append((f"r{rap:g}-{k}", make_disc_specimen(22.0, 0.5, rap_pct=rap, seed=100 + int(rap) + k,
-                                                           grain_mm=(1.5, 3.5), thickness_mm=50), {"rap_pct": rap}))
-    return out
-
-
-@pytest.fixture(scope="module")
-def start():
-    from dem2d.params import load_params
-
-    return load_params()  # sheng2020 (Sheng et al. Tables 4-5): the ladder tests' start
-
-
-@pytest.fixture(scope="module")
-def spec_dir(items, tmp_path_factory):
-    from imaging.specimen_io import save_specimen
-
-    d = tmp_path_factory.mktemp("specimens")
-    for sid, spec, _ in items:
-        save_specimen(d / f"{sid}.npz", spec)
-    return d
-
-
-def _make(items, start, runner, path, tokens=("stiffness", "strength"), extra=None, seed=1):
-    from diagnose.dem import make_itt_set
-
-    vals = dict(PLANT, **(extra or {}))
-    return make_itt_set(items, start, runner, tokens=list(tokens), values=vals, scatter=0.02, seed=seed, path=path)
-
-
-@pytest.fixture(scope="module")
-def null_set(items, start, runner, tmp_path_factory):
-    p = tmp_path_factory.mktemp("null") / "curves.csv"
-    _make(items, start, runner, p)
-    return p
-
-
-#: the second planted case: other factors (a stiffer, weaker mortar than sheng2020), on four of the specimens
-PLANT2 = {"stiffness": math.log(1.5), "strength": math.log(0.75)}
-SUBSET2 = ("r0-0", "r0-1", "r40-0", "r40-1")
-
-
-@pytest.fixture(scope="module")
-def cal2_set(items, start, runner, tmp_path_factory):
-    p = tmp_path_factory.mktemp("cal2") / "curves.csv"
-    from diagnose.dem import make_itt_set
-
-    make_itt_set([it for it in items if it[0] in SUBSET2], start, runner, tokens=["stiffness", "strength"],
-                 values=PLANT2, scatter=0.02, seed=2, path=p)
-    return p
-
-
-@pytest.fixture(scope="module")
-def rap_set(items, start, runner, tmp_path_factory):
-    p = tmp_path_factory.mktemp("rap") / "curves.csv"
-    _make(items, start, runner, p, tokens=("stiffness", "strength", "interface:rap"),
-          extra={"rap_mortar_strength": math.log(0.4)})
-    return p
-
-
-def _check_recovery(j, plant, start):
-    assert set(j) >= {"params", "factors", "stderr", "error", "specimens", "correlation"}
-    for name, planted in plant.items():
-        f, sd = j["factors"][name], j["stderr"][name]
-        # within three reported standard errors, and the uncertainty itself is informative (< 10 %)
-        assert abs(f - math.exp(planted)) <= 3 * sd, (name, f, sd, math.exp(planted))
-        assert sd / f < 0.1, (name, f, sd)
-    c = j["correlation"]["matrix"]
-    assert abs(c[0][1]) <= 1.0 and c[0][1] == pytest.approx(c[1][0])
-    # the fitted set is a valid --params file with the factors in it
-    from dem2d.params import validate
-
-    validate(j["params"], None)
-    assert j["params"]["classes"]["mortar"]["Kmn"] == pytest.approx(start["classes"]["mortar"]["Kmn"] * j["factors"]["stiffness"])
-    assert j["params"]["classes"]["agg_agg"]["tensile_strength_Pa"] == pytest.approx(
-        start["classes"]["agg_agg"]["tensile_strength_Pa"] * j["factors"]["strength"])
+from _dem_sets import PLANT, RAP_LEVELS, _check_recovery, _make, items, null_set, runner, spec_dir, start  # noqa: F401  (fixtures)
 
 
 def test_calibration_recovers_planted_factors(null_set, spec_dir, start, runner):
@@ -137,14 +40,6 @@ def test_calibration_recovers_planted_factors(null_set, spec_dir, start, runner)
     assert again["factors"] == j["factors"]
 
 
-def test_calibration_recovers_other_planted_factors(cal2_set, spec_dir, start, runner):
-    """A second planted case (stiffness 1.5, strength 0.75: the other side of the start) on four specimens."""
-    from diagnose.dem import calibrate
-
-    j = calibrate(cal2_set, spec_dir, params=start, runner=runner).to_json()
-    _check_recovery(j, PLANT2, start)
-
-
 def test_diagnose_null_set_names_nothing(null_set, spec_dir, start, runner):
     from diagnose.dem import diagnose_dem
 
@@ -154,21 +49,6 @@ def test_diagnose_null_set_names_nothing(null_set, spec_dir, start, runner):
     assert j["steps"][0]["model"] == "stiffness+strength"
     assert j["missing"] == [], j["verdict"]
     assert "No effect" in j["verdict"]
-
-
-def test_diagnose_names_planted_interface_rap(rap_set, spec_dir, start, runner, tmp_path):
-    from diagnose.dem import diagnose_dem, write_report
-
-    # one step: the planted effect is the first one named (a second step would score the rest again)
-    d = diagnose_dem(rap_set, spec_dir, params=start, runner=runner, max_steps=1)
-    j = d.to_json()
-    assert j["missing"] == ["interface:rap"], j["verdict"]
-    f = j["final_factors"]["rap_mortar_strength"]
-    assert 0.25 < f < 0.6  # planted 0.4
-    assert j["final_error"]["peak_load_pct"] < j["steps"][0]["error"]["peak_load_pct"]
-    files = write_report(d, tmp_path / "report")
-    assert {p.name for p in files} >= {"curves_start.png", "curves_final.png", "residuals.png", "ladder.png",
-                                       "verdict.md"}
 
 
 def test_refused_runs_are_points_with_their_reason(items, start, runner):

@@ -1,0 +1,57 @@
+"""diagnose.dem on planted sets (#12): the planted `interface:rap` is named, and a second planted calibration
+case (stiffness 1.5, strength 0.75: the other side of the sheng2020 start) is recovered. Sets and fixtures:
+tests/diagnose/_dem_sets.py (this module's own cluster and run cache)."""
+from __future__ import annotations
+
+import math
+
+import pytest
+from _dem_sets import PLANT, _check_recovery, _make, items, runner, spec_dir, start  # noqa: F401  (fixtures)
+
+
+#: the second planted case: other factors (a stiffer, weaker mortar than sheng2020), on four of the specimens
+PLANT2 = {"stiffness": math.log(1.5), "strength": math.log(0.75)}
+SUBSET2 = ("r0-0", "r0-1", "r40-0", "r40-1")
+
+
+@pytest.fixture(scope="module")
+def cal2_set(items, start, runner, tmp_path_factory):
+    p = tmp_path_factory.mktemp("cal2") / "curves.csv"
+    from diagnose.dem import make_itt_set
+
+    make_itt_set([it for it in items if it[0] in SUBSET2], start, runner, tokens=["stiffness", "strength"],
+                 values=PLANT2, scatter=0.02, seed=2, path=p)
+    return p
+
+
+@pytest.fixture(scope="module")
+def rap_set(items, start, runner, tmp_path_factory):
+    p = tmp_path_factory.mktemp("rap") / "curves.csv"
+    _make(items, start, runner, p, tokens=("stiffness", "strength", "interface:rap"),
+          extra={"rap_mortar_strength": math.log(0.4)})
+    return p
+
+
+def test_calibration_recovers_other_planted_factors(cal2_set, spec_dir, start, runner):
+    """A second planted case (stiffness 1.5, strength 0.75: the other side of the start) on four specimens."""
+    from diagnose.dem import calibrate
+
+    j = calibrate(cal2_set, spec_dir, params=start, runner=runner).to_json()
+    _check_recovery(j, PLANT2, start)
+
+
+def test_diagnose_names_planted_interface_rap(rap_set, spec_dir, start, runner, tmp_path):
+    from diagnose.dem import diagnose_dem, write_report
+
+    # one step: the planted effect is the first one named (a second step would score the rest again)
+    d = diagnose_dem(rap_set, spec_dir, params=start, runner=runner, max_steps=1)
+    j = d.to_json()
+    assert j["missing"] == ["interface:rap"], j["verdict"]
+    f = j["final_factors"]["rap_mortar_strength"]
+    assert 0.25 < f < 0.6  # planted 0.4
+    assert j["final_error"]["peak_load_pct"] < j["steps"][0]["error"]["peak_load_pct"]
+    files = write_report(d, tmp_path / "report")
+    assert {p.name for p in files} >= {"curves_start.png", "curves_final.png", "residuals.png", "ladder.png",
+                                       "verdict.md"}
+
+
