@@ -33,6 +33,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from ._segment import _otsu  # the one Otsu threshold of the package
+
 KINDS = ("circle", "rect", "frame", "mask")
 
 
@@ -330,18 +332,6 @@ def background_distance(image):
     return np.sqrt(dist2), sig, share
 
 
-def _otsu_1d(v):
-    v = np.asarray(v, np.float64)
-    h, e = np.histogram(v, bins=256)
-    c = 0.5 * (e[1:] + e[:-1])
-    w0 = np.cumsum(h)
-    w1 = w0[-1] - w0
-    m0 = np.cumsum(h * c)
-    mu0 = m0 / np.maximum(w0, 1e-12)
-    mu1 = (m0[-1] - m0) / np.maximum(w1, 1e-12)
-    return float(e[1 + int(np.argmax((w0 * w1 * (mu0 - mu1) ** 2)[:-1]))])
-
-
 #: photos larger than this (pixels along the longer side) are searched at a reduced size
 SEARCH_PX = 1200
 
@@ -395,7 +385,7 @@ def _find_outline(image, mode="auto"):
     best = None
     thr1 = max(6.0 * sig, 0.04)
     thrs = [thr1]
-    t_otsu = _otsu_1d(dist[::2, ::2].ravel())
+    t_otsu = _otsu(dist[::2, ::2].ravel())
     if t_otsu > 0.5 * thr1 and abs(t_otsu - thr1) > 0.01:
         thrs.append(t_otsu)
     for thr in thrs:
