@@ -447,17 +447,7 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
         log(f"calibrating {name} on lane 1 STOA ({len(ds.specimens)} specimens, {a.seeds} section(s))")
         fit = lm(prob, model, th0, max_iter=a.softening_iter if soft else a.max_iter, desc=f"calibrate {name}")
         cal = Calibration(prob, fit, time.perf_counter() - t0)
-        if model.needs_bond:
-            # diagnose.dem's Calibration.params resolves at the dataset's mean conditions without the bond
-            # radii a softening effect needs: give it the first specimen's (every replicate runs on the
-            # same sections here)
-            from diagnose.dem.fitting import bond_info
-
-            ms0 = ds.specimens[0]
-            cond0 = {**ms0.conditions, "_bond": bond_info(ms0, start, prob.test.settings(ms0))}
-            _params = cal.params
-            cal.params = lambda conditions=None: _params(conditions or cond0)
-        cj = cal.to_json()
+        cj = cal.to_json()  # a softening model resolves on the first specimen's bond radii (Calibration.params)
         fit_theta = fit.theta
     log(f"{name}: factors {cj['factors']} ± {cj['stderr']}, error {cj['error']}")
     theta = dict(zip(model.names, map(float, fit_theta)))
