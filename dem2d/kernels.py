@@ -19,13 +19,15 @@ sums in ``acc``); how idle threads wait between them is set once for the package
 """
 import math
 
+# The OpenMP wait policy (a short spin, then sleep) and the absence of thread binding are set once for
+# both DEMs in asphalt_dem/jit.py, which every kernel module imports before numba starts its threads.
 import numpy as np
 from numba import prange
 
 from asphalt_dem.jit import njit, pnjit
 
 from .contacts.softening import C_DCN, C_DCS, C_P, C_SHAPE, C_XEND, soft_step
-from .params import C_KN, C_KS, C_MU, C_ROW_N as RN, C_ROW_S as RS, C_TN, C_TS
+from .params import C_CORE, C_KN, C_KS, C_MU, C_ROW_N as RN, C_ROW_S as RS, C_TN, C_TS
 
 # wall/scalar state vector ``W`` (float64):
 W_YTOP, W_YBOT, W_VTOP, W_VBOT, W_KW, W_KSW, W_MUW, W_DAMP, W_TIME, W_FTOP, W_FBOT, W_HASEXT = range(12)
@@ -91,6 +93,8 @@ def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, 
                 q = ccls[c]
                 fn0 = fn[c]
                 fs0 = fs[c]
+                fc0 = 0.0
+                fc1 = 0.0
                 if fl == 1:
                     # the law's trial forces: F⁺ = a_du·Δu + a_f·F + Σₑ aₑ·uₑ (rheology.discrete rows; a
                     # one-state row, Burgers, takes the straight line)
@@ -139,7 +143,16 @@ def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, 
                         mode = 1  # tensile
                     elif abs(fs1) > P[q, C_TS]:
                         mode = 2  # shear
+                    if P[q, C_CORE] < 1e200:  # the hard core in parallel (contacts/core.py): elastic beyond h·r_min
+                        rmn = rad[i] if rad[i] < rad[j] else rad[j]
+                        ovc = rad[i] + rad[j] - d - P[q, C_CORE] * rmn
+                        if ovc > 0.0:
+                            fc1 = P[q, C_KN] * ovc
+                        if ovc - dun > 0.0:
+                            fc0 = P[q, C_KN] * (ovc - dun)
                     if mode > 0:
+                        fn1 += fc1  # the frictional contact takes over the whole force
+                        fc1 = 0.0
                         cflag[c] = 0
                         brk_t[c] = t
                         brk_mode[c] = mode
@@ -191,11 +204,11 @@ def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, 
                             fs1 = cap
                         elif fs1 < -cap:
                             fs1 = -cap
-                wc += 0.5 * (fn0 + fn1) * dun + 0.5 * (fs0 + fs1) * dus
-                fn[c] = fn1
+                wc += 0.5 * (fn0 + fn1 + fc0 + fc1) * dun + 0.5 * (fs0 + fs1) * dus
+                fn[c] = fn1  # (a bonded contact keeps its law's force; the core's follows from the geometry)
                 fs[c] = fs1
-                fx = -fn1 * nx + fs1 * tx  # force on i
-                fy = -fn1 * ny + fs1 * ty
+                fx = -(fn1 + fc1) * nx + fs1 * tx  # force on i
+                fy = -(fn1 + fc1) * ny + fs1 * ty
                 fbuf[k, i, 0] += fx
                 fbuf[k, i, 1] += fy
                 fbuf[k, i, 2] += rad[i] * fs1

@@ -31,19 +31,23 @@ from pathlib import Path
 import numpy as np
 
 from asphalt_dem.errors import InputError
+from asphalt_dem.phases import is_mortar_bearing
 
 from . import contacts
+from .contacts import core
 
 CLASSES = ("agg_same", "rap_same", "agg_agg", "agg_rap", "rap_rap", "mortar", "agg_mortar", "rap_mortar")
 CLASS_ID = {c: i for i, c in enumerate(CLASSES)}
-#: class-table columns, read by these names (the kernel, the engine, softening): 10 instantaneous normal
-#: stiffness (the frictional contact's, and the reference overlap at a break), 11 shear, 12 friction, 13/14
-#: tensile/shear bond strength (N), 15-19 the softening bond (contacts/softening.py: shape, δcn, δcs,
-#: mixed-mode exponent, κ_end; shape 0 = brittle), then the law's rheology.discrete row per direction
-#: (normal, shear: NCOEF numbers each). Columns 0-9 are free (the law's five numbers before the rows; kept
-#: free so that the named columns kept their positions).
+#: class-table columns, read by these names (the kernel, the engine, softening, the hard core): 10
+#: instantaneous normal stiffness (the frictional contact's, and the reference overlap at a break), 11 shear,
+#: 12 friction, 13/14 tensile/shear bond strength (N), 15-19 the softening bond (contacts/softening.py: shape,
+#: δcn, δcs, mixed-mode exponent, κ_end; shape 0 = brittle), 20 the hard core's overlap fraction
+#: (contacts/core.py; 1e300: none), then the law's rheology.discrete row per direction (normal, shear: NCOEF
+#: numbers each). Columns 0-9 are free (the law's five numbers before the rows; kept free so that the named
+#: columns kept their positions).
 C_KN, C_KS, C_MU, C_TN, C_TS = 10, 11, 12, 13, 14
-C_ROW_N = 20
+C_CORE = core.C_CORE
+C_ROW_N = 21
 C_ROW_S = C_ROW_N + contacts.NCOEF
 NCOL = C_ROW_S + contacts.NCOEF
 
@@ -70,6 +74,11 @@ def class_lookup():
             for s in (0, 1):
                 t[a, b, s] = CLASS_ID[class_of(a, b, bool(s))]
     return t
+
+
+#: the classes with a mortar-bearing phase (asphalt_dem.phases.MORTAR_BEARING), in CLASSES order
+MORTAR_BEARING_CLASSES = tuple(c for c in CLASSES if any(
+    class_of(a, b, bool(s)) == c and is_mortar_bearing(a, b) for a in (1, 2, 3) for b in (1, 2, 3) for s in (0, 1)))
 
 
 _MORTAR = dict(Kmn=1.0e9, Cmn=3.0e10, Kkn=0.5e9, Ckn=2.5e9, Kms=0.4e9, Cms=1.2e10, Kks=0.2e9, Cks=1.0e9)
@@ -247,6 +256,8 @@ def validate(d, path):
                 c[k] = x  # "inf" (as summary.json writes an unbreakable bond) becomes the number
         _num(c.get("friction", 0.0), f"classes.{name}.friction", path, positive=False)
         _check_softening(c, name, path)
+        if "core_overlap_fraction" in c:
+            _num(c["core_overlap_fraction"], f"classes.{name}.core_overlap_fraction", path, allow_inf=True)
     for ph, v in d.get("density_kg_m3", {}).items():
         _num(v, f"density_kg_m3.{ph}", path)
     dmp = _num(d.get("damping", 0.0), "damping", path, positive=False)
@@ -426,6 +437,7 @@ def build_table(d, used, dt, thickness_m, r_bond_m, time_scale=1.0, rap_pct=0.0)
         P[i, C_TS] = float(c.get("shear_strength_Pa", math.inf)) * area
         if c.get("softening", "none") != "none":
             _soft_columns(P[i], d, name, r_bond_m[i], thickness_m, rap_pct)
+        P[i, C_CORE] = float(c.get("core_overlap_fraction", math.inf))  # the hard core (contacts/core.py)
         elems[i, 0:4] = law.elements(p, "n")
         elems[i, 4:8] = law.elements(p, "s")
         kdt[i] = (kn_el, ks_el)

@@ -3,7 +3,7 @@
 :func:`process_image` works on arrays (a photo or a label image already in memory);
 :func:`image_to_specimen` reads the file(s) first. Both return a :class:`Result` that holds every
 stage's output (outline, phase labels, grains, grain table, gradation, disks, the
-:class:`~imaging.specimen_io.Specimen`) and a JSON-ready :meth:`Result.summary`.
+:class:`~asphalt_dem.specimen_io.Specimen`) and a JSON-ready :meth:`Result.summary`.
 """
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ from .specimen_io import Specimen
 
 #: default specimen thickness (mm): the ITT disc of EN 12697-23 / a 100 mm core cut to 50 mm
 THICKNESS_MM = 50.0
-PHASE_NAMES = ("mortar", "aggregate", "rap", "void")
+PHASE_NAMES = tuple(PHASES[p] for p in (1, 2, 3, 4))
 #: a specimen must measure between these sizes (mm) across: anything else is a wrong pixel size
 MIN_EXTENT_MM, MAX_EXTENT_MM = 5.0, 2000.0
 
@@ -80,7 +80,12 @@ class Result:
         if n == 0 or not np.isfinite(o).any():
             return {"scored": False, "n_grains": n}
         n_o, n_u = int(np.count_nonzero(o > 0.5)), int(np.count_nonzero(u > 0.5))
-        return {"scored": True, "n_grains": n, "method": str(self.segmentation.get("separation", "")), "n_unsure_over": n_o, "n_unsure_under": n_u,
+        prior = np.asarray(self.table.get("size_prior_split", np.zeros(n, bool)), bool)
+        sp = self.segmentation.get("size_prior", {})
+        return {"scored": True, "n_grains": n, "method": str(self.segmentation.get("separation", "")),
+                "n_size_prior_split": int(prior.sum()), "n_added_by_size_prior": int(sp.get("n_added", 0)),
+                "typical_grain_mm2": sp.get("typical_grain_mm2", {}),
+                "n_unsure_over": n_o, "n_unsure_under": n_u,
                 "mean_over_seg": round(float(np.nanmean(o)), 4), "mean_under_seg": round(float(np.nanmean(u)), 4),
                 "n_grains_range": [n - (n_o + 1) // 2, n + n_u],
                 "scores": "per grain in the grain table: over_seg_score, under_seg_score (0 sure .. 1 unsure)"}
@@ -137,20 +142,26 @@ OUTLINE_FIX = ("--outline circle|rect|none (none: the whole image is the specime
                "(non-zero inside the specimen); or crop the image to the specimen")
 
 
-def read_outline_mask(path, shape):
-    """A specimen mask image (non-zero inside) of the image's size, as bool."""
+def _read_mask(path, shape, field, what):
+    """A mask image (non-zero inside) of the image's size, as bool; ``what`` names it in the message."""
     from ._io import _imread
 
     m = _imread(path)
     if m.ndim == 3:
         m = m.max(axis=2)
     if m.shape != tuple(shape[:2]):
-        raise InputError(f"the outline mask is {m.shape[1]}x{m.shape[0]} px, the image {shape[1]}x{shape[0]} px",
-                         path=path, field="--outline", fix="give a mask of the same size as the image")
-    if not (m > 0).any():
+        raise InputError(f"the {what} is {m.shape[1]}x{m.shape[0]} px, the image {shape[1]}x{shape[0]} px",
+                         path=path, field=field, fix="give a mask of the same size as the image")
+    return m > 0
+
+
+def read_outline_mask(path, shape):
+    """A specimen mask image (non-zero inside) of the image's size, as bool."""
+    m = _read_mask(path, shape, "--outline", "outline mask")
+    if not m.any():
         raise InputError("the outline mask is all 0 (no specimen pixels)", path=path, field="--outline",
                          fix="paint the specimen non-zero (white) and the rest 0 (black)")
-    return m > 0
+    return m
 
 
 def _resolve_outline(image, labels_given, pixel_mm, diameter_mm, path, outline="auto"):
@@ -319,7 +330,11 @@ def process_image(image, *, pixel_mm=None, diameter_mm=None, disk_mm, labels=Fal
     if seg_grains is not None:  # the segmentation already split the stones (and gave RAP grains their film)
         if int(seg_grains.max()) + 1 != len(raw_scores.get("over_seg", [])):
             raw_scores = {}
+        prior_info = raw_scores.get("size_prior")
         grains, gphase, gscores = _renumber(seg_grains, lab, raw_scores)
+        if isinstance(prior_info, dict):  # from a photo: one stone mask, its typical area
+            gscores["size_prior"] = {"n_added_by_size_prior": prior_info.get("n_added_by_size_prior", 0),
+                                     "typical_grain_px": {"2": prior_info.get("typical_grain_px")}}
     elif grains is not None:  # the user's grains (a corrected --grains-out): used as they are
         g_in = np.where(np.isin(lab, (2, 3)), np.asarray(grains, np.int32), 0)
         grains, gphase = _renumber(g_in, lab)
@@ -345,6 +360,14 @@ def process_image(image, *, pixel_mm=None, diameter_mm=None, disk_mm, labels=Fal
         v = gscores.get(k) if gscores else None
         table[k + "_score"] = (np.round(np.asarray(v, float)[1:nG + 1], 3) if v is not None and len(v) == nG + 1
                                else np.full(nG, np.nan))
+    v = gscores.get("size_prior_split") if gscores else None
+    table["size_prior_split"] = (np.asarray(v, bool)[1:nG + 1] if v is not None and len(v) == nG + 1
+                                 else np.zeros(nG, bool))
+    if gscores and isinstance(gscores.get("size_prior"), dict):
+        sp = gscores["size_prior"]
+        seg["size_prior"] = {"n_added": int(sp.get("n_added_by_size_prior", 0)),
+                             "typical_grain_mm2": {PHASES[int(k)]: (None if a is None else round(a * p * p, 4))
+                                                   for k, a in sp.get("typical_grain_px", {}).items()}}
     # grains cut by the outline (slivers at the edge of a core): not "retained" grains for the disk check
     rim = outline.mask & ~(cv2.erode(outline.mask.astype(np.uint8), np.ones((3, 3), np.uint8),
                                      borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0)
@@ -395,15 +418,7 @@ def process_image(image, *, pixel_mm=None, diameter_mm=None, disk_mm, labels=Fal
 
 def read_rap_mask(path, shape):
     """A RAP mask image (non-zero = RAP) of the same size as the photo."""
-    from ._io import _imread
-
-    m = _imread(path)
-    if m.ndim == 3:
-        m = m.max(axis=2)
-    if m.shape != tuple(shape[:2]):
-        raise InputError(f"the RAP mask is {m.shape[1]}x{m.shape[0]} px, the image {shape[1]}x{shape[0]} px",
-                         path=path, field="--rap-mask", fix="give a mask of the same size as the image")
-    return m > 0
+    return _read_mask(path, shape, "--rap-mask", "RAP mask")
 
 
 def image_to_specimen(path, *, labels=False, rap_mask=None, **kw):

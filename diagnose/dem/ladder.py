@@ -28,7 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
-from ..ranking import BIC_MARGIN, F_ALPHA, TIE_BIC
+from ..core import Diagnosis as _RheologyDiagnosis
+from ..ranking import F_ALPHA, Step, decide
 from . import effects as E
 from .fitting import (MAX_ITER, Point, Problem, _finite, estimate_jitter, levenberg_marquardt, load_start,
                         refresh_jacobian, rescore, scaling_start)
@@ -45,22 +46,16 @@ BASE = ("stiffness", "strength")
 
 
 @dataclass
-class DemStep:
-    model: str
-    fit: object
-    error: dict
-    per_specimen: list
-    candidates: list = field(default_factory=list)
-    skipped: list = field(default_factory=list)
-    accepted: str | None = None
-    tie: list = field(default_factory=list)
-    rejected: dict | None = None
+class DemStep(Step):
+    """A rung of the DEM ladder: the rheology ladder's step (``bic`` is the ladder's BIC over the independent
+    units, :func:`ladder_bic`) plus the per-specimen errors and the condition-level discrimination."""
+
+    per_specimen: list = field(default_factory=list)
     discrimination: str = ""
-    wall_s: float = 0.0
 
     @property
-    def bic(self):
-        return self.ladder_bic
+    def ladder_bic(self):
+        return self.bic
 
     @property
     def results(self):
@@ -70,11 +65,9 @@ class DemStep:
     def tokens(self):
         return self.fit.model.tokens
 
-    ladder_bic: float = math.nan
-
     def to_json(self):
         sd, pub, corr, _ = self.fit.uncertainty()
-        return {"model": self.model, "error": self.error, "bic": self.ladder_bic, "n_params": self.fit.k,
+        return {"model": self.model, "error": self.error, "bic": self.bic, "n_params": self.fit.k,
                 "rss": self.fit.rss, "factors": self.fit.model.public(self.fit.theta),
                 "stderr": dict(zip(self.fit.model.names, map(float, pub))),
                 "candidates": self.candidates, "skipped": self.skipped, "accepted": self.accepted,
@@ -106,17 +99,10 @@ class DemDiagnosis:
     def start_model(self):
         return self.steps[0].model
 
-    @property
-    def missing(self):
-        return [s.accepted for s in self.steps if s.accepted]
-
-    @property
-    def final_model(self):
-        return self.steps[-1].model
-
-    @property
-    def final_error(self):
-        return self.steps[-1].error
+    # the ladder's reading is the rheology diagnose's: the accepted effects, the last step's model and error
+    missing = _RheologyDiagnosis.missing
+    final_model = _RheologyDiagnosis.final_model
+    final_error = _RheologyDiagnosis.final_error
 
     def final_params(self):
         f = self.steps[-1].fit
@@ -157,8 +143,8 @@ def within_scatter(error, noise):
 
 def _step(prob, fit, t0):
     err, per = prob.errors(fit.point.results)
-    st = DemStep(fit.model.string, fit, err, per, wall_s=time.perf_counter() - t0)
-    st.ladder_bic = ladder_bic(fit.rss, fit.k, n_eff(prob))
+    st = DemStep(fit.model.string, fit, err, ladder_bic(fit.rss, fit.k, n_eff(prob)), fit.k, fit.rss,
+                 per_specimen=per, wall_s=time.perf_counter() - t0)
     return st
 
 
@@ -479,10 +465,14 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                     "no candidate could be refitted")}
             step.wall_s += time.perf_counter() - t0
             break
-        refits.sort(key=lambda x: x[2]["bic"])
-        best = refits[0][2]["bic"]
-        tied = [x for x in refits if x[2]["bic"] <= best + TIE_BIC]
-        tied.sort(key=lambda x: (x[2]["n_params"], x[2]["bic"]))
+        # the choice among the refits and the BIC gate are the rheology ladder's (diagnose.ranking.decide:
+        # lowest refit BIC; refits within TIE_BIC of it, or with the same error measures, tie and the one with
+        # fewest parameters is taken; accepted only if its BIC falls by more than BIC_MARGIN)
+        by = {x[0]: x for x in refits}
+        rows_ = [{"effect": t, "bic": ci["bic"], "delta_bic": ci["delta_bic"], "n_params": ci["n_params"],
+                  "error": ci["error"]} for t, _, ci in refits]
+        dec = decide(rows_, from_floor=False)
+        tied = [by[dec.chosen]] + [by[t] for t in dec.tie]
         discr = None
         clr = [x for x in tied if "condition_level_refit" in x[2]]
         if len(clr) > 1 and len(clr) == len(tied):
@@ -497,13 +487,14 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                      f"({', '.join(sc[a[0]]['cl']['kinds'])}) its refit leaves a condition-level residual of "
                      f"{a[2]['condition_level_refit']['rss_new']:.3g} against {b[2]['condition_level_refit']['rss_new']:.3g} "
                      f"(units of the replicate scatter; the current model leaves {a[2]['condition_level_refit']['rss_cur']:.3g})")
+            if a[0] != dec.chosen:  # the gate of the one told apart
+                dec = decide([r for r in rows_ if r["effect"] == a[0]], from_floor=False)
         chosen = tied[0]
-        # the evidence is read on the units the effect is tested on: the condition-level BIC on its kinds when
-        # it has that test (the pooled BIC dilutes a one-kind pattern as the pooled score did), else the pooled
-        # acceptance is the refit's own evidence over all kinds (its runs, not the linearised score)
+        # the refit's own evidence over all kinds (its runs, not the linearised score): the shared BIC gate, then
+        # the F test of its residual drop against the residual that remains (estimated variance, not a floor)
         gate = chosen[2]["delta_bic"]
-        ok = gate < -BIC_MARGIN
-        why = None if ok else f"BIC change {gate:+.1f} does not beat -{BIC_MARGIN:g}"
+        ok = dec.accepted
+        why = None if ok else dec.rejected["reason"]
         if ok and not chosen[2]["F_p"] < F_ALPHA:
             ok = False
             why = (f"BIC falls ({gate:+.1f}) but the F test of its residual drop against the residual that "

@@ -1,12 +1,10 @@
 """``asphalt-dem diagnose DATA.csv [DATA2.csv …] --model MODEL --json OUT.json [--report DIR]``, and the DEM's
 ``asphalt-dem diagnose CURVES.csv --dem itt --specimens DIR --params START.json --json OUT.json [--report DIR]``
-(dispatched to :mod:`diagnose.dem`)."""
+(dispatched to :mod:`diagnose.dem`). The command checks its options, calls :func:`diagnose.diagnose` and writes
+(:func:`diagnose.write_report`, the JSON); the work is in the library."""
 from __future__ import annotations
 
 import sys
-
-HELP = "find which physical effect a model is missing, add it, show the error fall"
-
 
 def add_arguments(p):
     p.add_argument("data", nargs="+", metavar="DATA.csv",
@@ -23,13 +21,19 @@ def add_arguments(p):
     p.add_argument("--no-kk", action="store_true", help="skip the Kramers-Kronig check of the data")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     g = p.add_argument_group("DEM diagnosis (--dem): the DEM's virtual test against measured curves")
-    g.add_argument("--dem", choices=["itt"], help="diagnose the DEM on this virtual test instead of a rheology model")
+    from .dem.protocol import TESTS
+
+    g.add_argument("--dem", choices=sorted(TESTS),
+                   help="diagnose the DEM on this virtual test instead of a rheology model")
     g.add_argument("--specimens", metavar="DIR", help="--dem: folder with DIR/SPECIMEN.npz of every measured specimen")
     g.add_argument("--params", metavar="START.json", help="--dem: start parameter set (dem2d JSON)")
     g.add_argument("--preset", help="--dem: start from a named dem2d preset instead (default sheng2020)")
     g.add_argument("--scheduler", metavar="ADDRESS", help="--dem: Dask scheduler address (default: a LocalCluster)")
     g.add_argument("--workers", type=int, default=None, help="--dem: LocalCluster workers (default: the cores)")
     g.add_argument("--cache", metavar="DIR", help="--dem: run cache (default: .dem-cache beside the output JSON)")
+    from .dem.cli_calibrate import add_dem_inputs
+
+    add_dem_inputs(g, prefix="--dem: ")
 
 
 def run(args):
@@ -42,8 +46,10 @@ def run(args):
         return run_dem(args)
     args.refit_top = 3 if args.refit_top is None else args.refit_top
     args.max_steps = 6 if args.max_steps is None else args.max_steps
-    for opt in ("specimens", "params", "preset", "scheduler", "cache", "workers"):
+    for opt in ("specimens", "params", "preset", "scheduler", "cache", "workers", "synth_gradation", "synth_n",
+                "synth_size_mm", "synth_seed", "synth_disk_mm", "synth_dir", "rate_mm_min"):
         if getattr(args, opt) is not None:
+            opt = opt.replace("_", "-")
             raise InputError(f"--{opt} belongs to a DEM diagnosis", field=f"--{opt}",
                              fix="add --dem itt (measured ITT curves), or leave it out")
     if not args.model:
@@ -51,18 +57,8 @@ def run(args):
                          "for ITT curves against the DEM")
     from .core import diagnose
 
-    if args.refit_top < 1:
-        raise InputError("must be at least 1", field="--refit-top", fix="use --refit-top 3")
-    if args.max_steps < 0:
-        raise InputError("must be 0 or more", field="--max-steps", fix="use --max-steps 6")
     log = None if args.quiet else (lambda s: print(f"diagnose: {s}", file=sys.stderr))
     exclude = tuple(x.strip() for x in args.exclude.split(",") if x.strip())
-    from .library import effects
-
-    known = effects()
-    for x in exclude:
-        if x.split(":", 1)[0] not in known:
-            raise InputError(f"unknown effect '{x}'", field="--exclude", fix=f"known effects: {', '.join(sorted(known))}")
     d = diagnose(args.data, args.model, refit_top=args.refit_top, max_steps=args.max_steps, seed=args.seed,
                  tref_C=args.tref_c, exclude=exclude, log=log, check_kk=not args.no_kk)
     if args.report:
@@ -70,9 +66,5 @@ def run(args):
 
         d.files = write_report(d, args.report)
     write_json(args.json, d.to_json())
-    e = d.final_error
-    print(f"{d.start_model} -> {d.final_model}: missing {d.missing or 'nothing'}; "
-          f"|G*| error {d.steps[0].error['G_star_pct']:.2f} -> {e['G_star_pct']:.2f} %, "
-          f"phase {d.steps[0].error['phase_deg']:.2f} -> {e['phase_deg']:.2f}°"
-          + (f" (replicate scatter {d.noise.G_star_pct:.2f} %, {d.noise.phase_deg:.2f}°)" if d.noise.available else ""))
+    print(d.summary())
     return 0

@@ -1,17 +1,33 @@
-"""Time–temperature superposition helpers: model-free shifting, shift laws, master curves.
+"""The isotherms of a sweep, their model-free shifting onto one master curve, and the shift laws.
 
 :func:`model_free_shifts` shifts each isotherm onto its neighbour where their |G*| ranges overlap
 (log ω at equal log|G*|, replicates averaged; across a gap the end slopes extrapolate) and chains the
-pairwise shifts to the reference temperature.  It gives the initial shift factors of every fit
-(and the initial WLF/Arrhenius constants through :func:`fit_law`); the final shifts are always
-fitted jointly with the model.
+pairwise shifts to the reference temperature.  It gives the initial shift factors of every fit (the
+``tts`` effect, :mod:`rheology.effects.tts`, fits its WLF/Arrhenius constants to them with
+:func:`fit_law`) and the shifts of the superposition check (:mod:`rheology.kk`); the final shifts are
+always fitted jointly with the model. :func:`wlf` is the project's one WLF law.
 """
 from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from .effects.tts import arrhenius, wlf
+from asphalt_dem.replicates import frequency_groups
+
+#: gas constant (J/(mol·K))
+R = 8.314462618
+
+
+def wlf(T, Tref, C1, C2):
+    """log10 a_T of the WLF law (Williams, Landel & Ferry 1955): −C1 (T − Tref)/(C2 + T − Tref); the one
+    WLF of the project (the ``tts`` effect, dsr's temperature sweep and diagnose's reduced frequency use it)."""
+    dT = np.asarray(T, float) - Tref
+    return -C1 * dT / (C2 + dT)
+
+
+def arrhenius(T, Tref, Ea):
+    """log10 a_T of the Arrhenius law: Ea/(R ln 10)·(1/T − 1/Tref), T in °C here, kelvin inside."""
+    return Ea / (R * np.log(10.0)) * (1.0 / (np.asarray(T, float) + 273.15) - 1.0 / (Tref + 273.15))
 
 
 def isotherms(sweep):
@@ -19,10 +35,10 @@ def isotherms(sweep):
     out = {}
     for T in np.unique(sweep.temperature_C):
         m = sweep.temperature_C == T
-        lw = np.round(np.log10(sweep.omega[m]), 6)
+        inv = frequency_groups(sweep.omega[m])  # replicates: asphalt_dem.replicates' frequency rule
         lg = np.log10(sweep.modulus_Pa[m])
         ph = sweep.phase_deg[m]
-        u, inv = np.unique(lw, return_inverse=True)
+        u = np.bincount(inv, np.log10(sweep.omega[m])) / np.bincount(inv)
         g = np.bincount(inv, lg) / np.bincount(inv)
         p = np.bincount(inv, ph) / np.bincount(inv)
         out[float(T)] = (u, g, p)
@@ -65,7 +81,7 @@ def fit_law(law, T, la, tref, params):
     T, la = np.asarray(T, float), np.asarray(la, float)
     if law == "arrhenius":
         x = 1.0 / (T + 273.15) - 1.0 / (tref + 273.15)
-        ea = float(np.sum(x * la) / max(np.sum(x * x), 1e-30)) * 8.314462618 * np.log(10.0)
+        ea = float(np.sum(x * la) / max(np.sum(x * x), 1e-30)) * R * np.log(10.0)
         p = params[0]
         return {p.name: float(np.clip(ea, p.lo * 1.01, p.hi * 0.99))}
     p1, p2 = params
