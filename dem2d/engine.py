@@ -114,9 +114,10 @@ class System:
         self.damping = float(params.get("damping", 0.0) if damping is None else damping)
         self._set_dt(dt, safety, check_dt)
         # the law's internal states per direction, as many as the largest row of the used classes needs
-        # (a frictional contact keeps its reference overlap in ukn[:, 0])
-        self.ukn = np.zeros((M, prm.n_states(self.P)))
-        self.uks = np.zeros((M, prm.n_states(self.P)))
+        # (state-major [S, M]: state e of all contacts is contiguous; a frictional contact keeps its reference
+        # overlap in ukn[0])
+        self.ukn = np.zeros((prm.n_states(self.P), M))
+        self.uks = np.zeros((prm.n_states(self.P), M))
         # stored-energy forms of the laws (springs only: independent of dt and the time scale)
         self.eform = prm.energy_forms(self.params, self.used, self.thickness, self.rap_pct)
         self.W = np.zeros(K.NW)
@@ -219,10 +220,16 @@ class System:
         self.W[K.W_HASEXT] = 1.0 if self.fext.any() else 0.0
         if numba.get_num_threads() != self.threads:  # numba's count is global: another System may have set it
             numba.set_num_threads(self.threads)
-        K.run_steps(int(n), self.dt, self.pos, self.vel, self.angv, self.rad, self.minv, self.iinv, self.ci,
-                    self.cj, self.ccls, self.cflag, self.fn, self.fs, self.ukn, self.uks, self.P, self.chunk,
-                    self.plo, self.phi, self.pch, self.fbuf, self.acc, self.W, self.fsw, self.brk_t, self.brk_x,
-                    self.brk_y, self.brk_mode, self.A, self.fext, self.dn, self.ds, self.kap)
+        # one compiled step loop per table kind (kernels._make_run_steps): the one-state rows' straight line, or
+        # the loop that also steps the other rows (their contacts keep NSTATE_MAX states)
+        ns = prm.n_states(self.P)
+        if self.ukn.shape[0] < ns or self.uks.shape[0] < ns:
+            raise SimulationError(f"the contact states hold {self.ukn.shape[0]} per direction, the laws need {ns}")
+        run = K.run_steps if ns == 1 else K.run_steps_rows
+        run(int(n), self.dt, self.pos, self.vel, self.angv, self.rad, self.minv, self.iinv, self.ci, self.cj,
+            self.ccls, self.cflag, self.fn, self.fs, self.ukn, self.uks, self.P, self.chunk, self.plo, self.phi,
+            self.pch, self.fbuf, self.acc, self.W, self.fsw, self.brk_t, self.brk_x, self.brk_y, self.brk_mode,
+            self.A, self.fext, self.dn, self.ds, self.kap)
         self.steps += int(n)
         self.check_blowup()
         self.maybe_rebuild()
@@ -255,7 +262,11 @@ class System:
         M = len(src)
 
         def carry(a, fill=0):
-            out = np.full((M,) + a.shape[1:], fill, dtype=a.dtype)
+            if a.ndim == 2:  # the law's states [S, M]
+                out = np.full((a.shape[0], M), fill, dtype=a.dtype)
+                out[:, old] = a[:, so]
+                return out
+            out = np.full(M, fill, dtype=a.dtype)
             out[old] = a[so]
             return out
 
@@ -299,7 +310,7 @@ class System:
         act = self.cflag >= 0
         stored = np.zeros(len(q))
         for k, (f, u) in enumerate(((self.fn, self.ukn), (self.fs, self.uks))):
-            x = np.concatenate([f[:, None], u], 1)  # (F, u₀, …) per contact
+            x = np.concatenate([f[:, None], u.T], 1)  # (F, u₀, …) per contact
             Q = self.eform[q, k, :x.shape[1], :x.shape[1]]
             stored += np.where(bonded, 0.5 * np.einsum("ca,cab,cb->c", x, Q, x), 0.0)
         coh = self.cohesive_stored()
@@ -405,12 +416,12 @@ class System:
             else:
                 raise InputError(f"the checkpoint lacks '{k}'", field=k, fix="run without --resume")
         ns = prm.n_states(self.P)
-        for k in ("ukn", "uks"):  # a one-state checkpoint from before the rows: one column
-            u = getattr(self, k).reshape(len(self.ci), -1)
-            if u.shape[1] > ns:
-                raise InputError(f"the checkpoint's '{k}' has {u.shape[1]} states, the laws {ns}", field=k,
+        for k in ("ukn", "uks"):  # a one-state checkpoint from before the rows: a 1-D array
+            u = getattr(self, k).reshape(-1, len(self.ci))
+            if u.shape[0] > ns:
+                raise InputError(f"the checkpoint's '{k}' has {u.shape[0]} states, the laws {ns}", field=k,
                                  fix="resume with the parameters of the run, or run without --resume")
-            setattr(self, k, np.ascontiguousarray(np.pad(u, ((0, 0), (0, ns - u.shape[1])))))
+            setattr(self, k, np.ascontiguousarray(np.pad(u, ((0, ns - u.shape[0]), (0, 0)))))
         if self.A.size < K.NA:  # older accumulator layout: new entries start at zero
             self.A = np.concatenate([self.A, np.zeros(K.NA - self.A.size)])
         self.steps = int(d["steps"])

@@ -5,7 +5,7 @@ particles ``pos[N,2]``, ``vel[N,2]``, ``angv[N]``, ``rad[N]``, ``minv[N]`` (1/ma
 contacts ``ci, cj`` (int32, sorted by i then j), ``ccls`` (class id), ``cflag`` (1 bonded, 0 frictional,
 -1 unused), per-contact state ``fn`` (normal force, compression positive), ``fs`` (shear force), ``ukn[M, S]``,
 ``uks[M, S]`` (the law's internal states per direction, S the most any class's row carries; for a frictional
-contact ``ukn[c, 0]`` is its reference overlap). Class parameters are rows of ``P`` (columns named in
+contact ``u0n[c]`` is its reference overlap). Class parameters are rows of ``P`` (columns named in
 params: ``C_*``), the law's rheology.discrete row per direction from ``C_ROW_N`` and ``C_ROW_S``: the
 kernel steps every linear law by its row and never branches on the law (contacts/__init__.py).
 
@@ -27,7 +27,10 @@ from numba import prange
 from asphalt_dem.jit import njit, pnjit
 
 from .contacts.softening import C_DCN, C_DCS, C_P, C_SHAPE, C_XEND, soft_step
-from .params import C_CORE, C_KN, C_KS, C_MU, C_ROW_N as RN, C_ROW_S as RS, C_TN, C_TS
+from .contacts import NSTATE_MAX
+from .params import C_CORE, C_KN, C_ONE, C_KS, C_MU, C_ROW_N as RN, C_ROW_S as RS, C_TN, C_TS
+
+assert NSTATE_MAX == 4  # run_steps steps the rows that are not one-state over 4 states, unrolled
 
 # wall/scalar state vector ``W`` (float64):
 W_YTOP, W_YBOT, W_VTOP, W_VBOT, W_KW, W_KSW, W_MUW, W_DAMP, W_TIME, W_FTOP, W_FBOT, W_HASEXT = range(12)
@@ -54,291 +57,320 @@ def _plate_shear(s0, dus, ksw, cap):
     return s1, -0.5 * (s0 + s1) * dus
 
 
-@pnjit()
-def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, fn, fs, ukn, uks, P,
-              chunk, plo, phi, pch, fbuf, acc, W, fsw, brk_t, brk_x, brk_y, brk_mode, A, fext, dn, ds, kap):
-    """Advance ``nsteps`` explicit steps. Forces at x^n from v^(n-1/2); then v^(n+1/2), x^(n+1).
+def _make_run_steps(rows):
+    """The step loop, compiled twice from this one source: ``rows=False`` for a table whose every class row
+    has the one-state form (params.C_ONE: linear, burgers, spring+burgers — the branch for the other rows is
+    compiled out), ``rows=True`` for any table (the class's C_ONE picks the straight line or the unrolled
+    NSTATE_MAX-state step per contact). ``rows`` is a closure constant: numba folds it (and caches both)."""
 
-    ``dn, ds, kap``: per-contact state of softening bonds (cohesive opening, slip, damage κ; zero otherwise).
-    Two parallel regions per step, one iteration per thread each: contact chunk k, then the disks
-    ``pch[k] .. pch[k+1] - 1``; each writes its sums (works, plate forces, largest speed) into its own row
-    of ``acc`` [chunks, NACC] (no parfor reductions, nothing allocated per step), added up serially after
-    the regions in chunk order."""
-    nch = chunk.size - 1
-    for _ in range(nsteps):
-        t = W[W_TIME]
-        for k in prange(nch):
-            wc = 0.0
-            wf = 0.0
-            for c in range(chunk[k], chunk[k + 1]):
-                fl = cflag[c]
-                if fl < 0:
-                    continue
-                i = ci[c]
-                j = cj[c]
-                dx = pos[j, 0] - pos[i, 0]
-                dy = pos[j, 1] - pos[i, 1]
-                d = math.sqrt(dx * dx + dy * dy)
-                if d <= 0.0:  # coincident centres: no direction; cannot arise from a lattice, skip safely
-                    continue
-                nx = dx / d
-                ny = dy / d
-                tx = -ny
-                ty = nx
-                vrx = vel[j, 0] - vel[i, 0]
-                vry = vel[j, 1] - vel[i, 1]
-                w = angv[i] * rad[i] + angv[j] * rad[j]
-                dun = -(vrx * nx + vry * ny) * dt
-                dus = (vrx * tx + vry * ty - w) * dt
-                q = ccls[c]
-                fn0 = fn[c]
-                fs0 = fs[c]
-                fc0 = 0.0
-                fc1 = 0.0
-                if fl == 1:
-                    # the law's trial forces: F⁺ = a_du·Δu + a_f·F + Σₑ aₑ·uₑ (rheology.discrete rows; a
-                    # one-state row, Burgers, takes the straight line)
-                    nsn = int(P[q, RN])
-                    nss = int(P[q, RS])
-                    if nsn == 1:
-                        fn1 = P[q, RN + 1] * dun + P[q, RN + 3] * ukn[c, 0] + P[q, RN + 2] * fn0
-                    else:
-                        fn1 = P[q, RN + 1] * dun + P[q, RN + 2] * fn0
-                        for e in range(nsn):
-                            fn1 += P[q, RN + 3 + 4 * e] * ukn[c, e]
-                    if nss == 1:
-                        fs1 = P[q, RS + 1] * dus + P[q, RS + 3] * uks[c, 0] + P[q, RS + 2] * fs0
-                    else:
-                        fs1 = P[q, RS + 1] * dus + P[q, RS + 2] * fs0
-                        for e in range(nss):
-                            fs1 += P[q, RS + 3 + 4 * e] * uks[c, e]
-                    # the displacement increments the law takes (less the cohesive element's, below)
-                    dul_n = dun
-                    dul_s = dus
-                    mode = 0
-                    wk = 0.0
-                    if P[q, C_SHAPE] != 0.0 and (kap[c] > 0.0 or -fn1 > P[q, C_TN] or abs(fs1) > P[q, C_TS] or (
-                            P[q, C_P] < 1e200 and (max(-fn1, 0.0) / P[q, C_TN]) ** P[q, C_P]
-                            + (abs(fs1) / P[q, C_TS]) ** P[q, C_P] > 1.0)):
-                        # softening bond, damaged or at its onset: cohesive element in series with the law
-                        # (an intact one inside its onset surface keeps the law's forces: no call)
-                        fs_tr = fs1
-                        fn1, fs1, dn1, ds1, kap1, broken, smode, wk = soft_step(
-                            fn0, fs0, fn1, fs1, dn[c], ds[c], kap[c], P[q, RN + 1], P[q, RS + 1], P[q, C_TN],
-                            P[q, C_TS], P[q, C_DCN], P[q, C_DCS], P[q, C_SHAPE], P[q, C_P], P[q, C_XEND])
-                        # the law carries the series force; its states step with the corrected force and
-                        # the increment less the element's opening (where the element did not move, the
-                        # force is the law's own: the bond stays bitwise the brittle one)
-                        dul_n = dun + (dn1 - dn[c])
-                        dul_s = dus - (ds1 - ds[c])
-                        dn[c] = dn1
-                        ds[c] = ds1
-                        kap[c] = kap1
-                        if broken:
-                            mode = smode
-                            # friction takes over from the law's trial shear (capped below), as at a
-                            # brittle break: G = G_min is then the brittle bond, also in compression
-                            fs1 = fs_tr
-                    elif -fn1 > P[q, C_TN]:
-                        mode = 1  # tensile
-                    elif abs(fs1) > P[q, C_TS]:
-                        mode = 2  # shear
-                    if P[q, C_CORE] < 1e200:  # the hard core in parallel (contacts/core.py): elastic beyond h·r_min
-                        rmn = rad[i] if rad[i] < rad[j] else rad[j]
-                        ovc = rad[i] + rad[j] - d - P[q, C_CORE] * rmn
-                        if ovc > 0.0:
-                            fc1 = P[q, C_KN] * ovc
-                        if ovc - dun > 0.0:
-                            fc0 = P[q, C_KN] * (ovc - dun)
-                    if mode > 0:
-                        fn1 += fc1  # the frictional contact takes over the whole force
-                        fc1 = 0.0
-                        cflag[c] = 0
-                        brk_t[c] = t
-                        brk_mode[c] = mode
-                        brk_x[c] = pos[i, 0] + nx * rad[i]
-                        brk_y[c] = pos[i, 1] + ny * rad[i]
-                        # the frictional contact takes over at the current geometry and force: its
-                        # reference overlap ov0 (kept in state 0 of ukn) makes the normal force continuous
-                        # (a viscous bond has crept: k_el × geometric overlap would jump far above it)
-                        ov = rad[i] + rad[j] - d
-                        if fn1 > 0.0:
-                            ukn[c, 0] = ov - fn1 / P[q, C_KN]
+    @pnjit()
+    def run_steps(nsteps, dt, pos, vel, angv, rad, minv, iinv, ci, cj, ccls, cflag, fn, fs, ukn, uks, P,
+                  chunk, plo, phi, pch, fbuf, acc, W, fsw, brk_t, brk_x, brk_y, brk_mode, A, fext, dn, ds, kap):
+        """Advance ``nsteps`` explicit steps. Forces at x^n from v^(n-1/2); then v^(n+1/2), x^(n+1).
+
+        ``dn, ds, kap``: per-contact state of softening bonds (cohesive opening, slip, damage κ; zero otherwise).
+        Two parallel regions per step, one iteration per thread each: contact chunk k, then the disks
+        ``pch[k] .. pch[k+1] - 1``; each writes its sums (works, plate forces, largest speed) into its own row
+        of ``acc`` [chunks, NACC] (no parfor reductions, nothing allocated per step), added up serially after
+        the regions in chunk order."""
+        nch = chunk.size - 1
+        u0n = ukn[0]  # state 0 of every contact, contiguous (the one-state laws' and the frictional contacts')
+        u0s = uks[0]
+        for _ in range(nsteps):
+            t = W[W_TIME]
+            for k in prange(nch):
+                wc = 0.0
+                wf = 0.0
+                for c in range(chunk[k], chunk[k + 1]):
+                    fl = cflag[c]
+                    if fl < 0:
+                        continue
+                    i = ci[c]
+                    j = cj[c]
+                    dx = pos[j, 0] - pos[i, 0]
+                    dy = pos[j, 1] - pos[i, 1]
+                    d = math.sqrt(dx * dx + dy * dy)
+                    if d <= 0.0:  # coincident centres: no direction; cannot arise from a lattice, skip safely
+                        continue
+                    nx = dx / d
+                    ny = dy / d
+                    tx = -ny
+                    ty = nx
+                    vrx = vel[j, 0] - vel[i, 0]
+                    vry = vel[j, 1] - vel[i, 1]
+                    w = angv[i] * rad[i] + angv[j] * rad[j]
+                    dun = -(vrx * nx + vry * ny) * dt
+                    dus = (vrx * tx + vry * ty - w) * dt
+                    q = ccls[c]
+                    fn0 = fn[c]
+                    fs0 = fs[c]
+                    fc0 = 0.0
+                    fc1 = 0.0
+                    if fl == 1:
+                        # the law's trial forces: F⁺ = a_du·Δu + a_f·F + Σₑ aₑ·uₑ (rheology.discrete rows)
+                        one = P[q, C_ONE] != 0.0 if rows else True
+                        if one:
+                            # one-state form (linear, burgers, spring+burgers: n_states ≤ 1, h = 0; params.C_ONE):
+                            # straight-line code on the rows' numbers, state stepped here as well (u⁺ = b·u +
+                            # g·(F⁺ + F)); a zero-state row has a = b = g = 0 and its u stays 0
+                            u0 = u0n[c]
+                            v0 = u0s[c]
+                            fn1 = P[q, RN + 1] * dun + P[q, RN + 3] * u0 + P[q, RN + 2] * fn0
+                            fs1 = P[q, RS + 1] * dus + P[q, RS + 3] * v0 + P[q, RS + 2] * fs0
+                            ukn1 = P[q, RN + 4] * u0 + P[q, RN + 5] * (fn1 + fn0)
+                            uks1 = P[q, RS + 4] * v0 + P[q, RS + 5] * (fs1 + fs0)
                         else:
+                            # any other row (gk:N, burgers+network, ...): all NSTATE_MAX states, unrolled (the
+                            # engine keeps NSTATE_MAX states per contact then; unused ones have zero coefficients
+                            # and stay 0). No loops in the contact loop: a loop even in a branch that is never
+                            # taken cost the one-state classes ~5 % (bench/dem2d.py, docs/dem2d.md)
+                            ukn1 = 0.0
+                            uks1 = 0.0
+                            fn1 = (P[q, RN + 1] * dun + P[q, RN + 2] * fn0 + P[q, RN + 3] * ukn[0, c]
+                                   + P[q, RN + 7] * ukn[1, c] + P[q, RN + 11] * ukn[2, c] + P[q, RN + 15] * ukn[3, c])
+                            fs1 = (P[q, RS + 1] * dus + P[q, RS + 2] * fs0 + P[q, RS + 3] * uks[0, c]
+                                   + P[q, RS + 7] * uks[1, c] + P[q, RS + 11] * uks[2, c] + P[q, RS + 15] * uks[3, c])
+                        # the displacement increments the law takes (less the cohesive element's, below)
+                        dul_n = dun
+                        dul_s = dus
+                        mode = 0
+                        wk = 0.0
+                        if P[q, C_SHAPE] != 0.0 and (kap[c] > 0.0 or -fn1 > P[q, C_TN] or abs(fs1) > P[q, C_TS] or (
+                                P[q, C_P] < 1e200 and (max(-fn1, 0.0) / P[q, C_TN]) ** P[q, C_P]
+                                + (abs(fs1) / P[q, C_TS]) ** P[q, C_P] > 1.0)):
+                            # softening bond, damaged or at its onset: cohesive element in series with the law
+                            # (an intact one inside its onset surface keeps the law's forces: no call)
+                            fs_tr = fs1
+                            fn1, fs1, dn1, ds1, kap1, broken, smode, wk = soft_step(
+                                fn0, fs0, fn1, fs1, dn[c], ds[c], kap[c], P[q, RN + 1], P[q, RS + 1], P[q, C_TN],
+                                P[q, C_TS], P[q, C_DCN], P[q, C_DCS], P[q, C_SHAPE], P[q, C_P], P[q, C_XEND])
+                            # the law carries the series force; its states step with the corrected force and
+                            # the increment less the element's opening (where the element did not move, the
+                            # force is the law's own: the bond stays bitwise the brittle one)
+                            dul_n = dun + (dn1 - dn[c])
+                            dul_s = dus - (ds1 - ds[c])
+                            if one:
+                                ukn1 = P[q, RN + 4] * u0n[c] + P[q, RN + 5] * (fn1 + fn0)
+                                uks1 = P[q, RS + 4] * u0s[c] + P[q, RS + 5] * (fs1 + fs0)
+                            dn[c] = dn1
+                            ds[c] = ds1
+                            kap[c] = kap1
+                            if broken:
+                                mode = smode
+                                # friction takes over from the law's trial shear (capped below), as at a
+                                # brittle break: G = G_min is then the brittle bond, also in compression
+                                fs1 = fs_tr
+                        elif -fn1 > P[q, C_TN]:
+                            mode = 1  # tensile
+                        elif abs(fs1) > P[q, C_TS]:
+                            mode = 2  # shear
+                        if P[q, C_CORE] < 1e200:  # the hard core in parallel (contacts/core.py): elastic beyond h·r_min
+                            rmn = rad[i] if rad[i] < rad[j] else rad[j]
+                            ovc = rad[i] + rad[j] - d - P[q, C_CORE] * rmn
+                            if ovc > 0.0:
+                                fc1 = P[q, C_KN] * ovc
+                            if ovc - dun > 0.0:
+                                fc0 = P[q, C_KN] * (ovc - dun)
+                        if mode > 0:
+                            fn1 += fc1  # the frictional contact takes over the whole force
+                            fc1 = 0.0
+                            cflag[c] = 0
+                            brk_t[c] = t
+                            brk_mode[c] = mode
+                            brk_x[c] = pos[i, 0] + nx * rad[i]
+                            brk_y[c] = pos[i, 1] + ny * rad[i]
+                            # the frictional contact takes over at the current geometry and force: its
+                            # reference overlap ov0 (kept in state 0 of ukn) makes the normal force continuous
+                            # (a viscous bond has crept: k_el × geometric overlap would jump far above it)
+                            ov = rad[i] + rad[j] - d
+                            if fn1 > 0.0:
+                                ukn1 = ov - fn1 / P[q, C_KN]
+                            else:
+                                fn1 = 0.0
+                                ukn1 = ov
+                            uks1 = 0.0
+                            if not one:  # (a one-state row never writes states 1..)
+                                ukn[1, c] = 0.0
+                                ukn[2, c] = 0.0
+                                ukn[3, c] = 0.0
+                                uks[1, c] = 0.0
+                                uks[2, c] = 0.0
+                                uks[3, c] = 0.0
+                            cap = P[q, C_MU] * fn1
+                            if fs1 > cap:
+                                fs1 = cap
+                            elif fs1 < -cap:
+                                fs1 = -cap
+                        elif not one:
+                            # the states: uₑ⁺ = bₑ·uₑ + gₑ·(F⁺ + F) + hₑ·Δu (state 0 into ukn1, uks1)
+                            sf = fn1 + fn0
+                            ukn1 = P[q, RN + 4] * ukn[0, c] + P[q, RN + 5] * sf + P[q, RN + 6] * dul_n
+                            ukn[1, c] = P[q, RN + 8] * ukn[1, c] + P[q, RN + 9] * sf + P[q, RN + 10] * dul_n
+                            ukn[2, c] = P[q, RN + 12] * ukn[2, c] + P[q, RN + 13] * sf + P[q, RN + 14] * dul_n
+                            ukn[3, c] = P[q, RN + 16] * ukn[3, c] + P[q, RN + 17] * sf + P[q, RN + 18] * dul_n
+                            sf = fs1 + fs0
+                            uks1 = P[q, RS + 4] * uks[0, c] + P[q, RS + 5] * sf + P[q, RS + 6] * dul_s
+                            uks[1, c] = P[q, RS + 8] * uks[1, c] + P[q, RS + 9] * sf + P[q, RS + 10] * dul_s
+                            uks[2, c] = P[q, RS + 12] * uks[2, c] + P[q, RS + 13] * sf + P[q, RS + 14] * dul_s
+                            uks[3, c] = P[q, RS + 16] * uks[3, c] + P[q, RS + 17] * sf + P[q, RS + 18] * dul_s
+                        u0n[c] = ukn1
+                        u0s[c] = uks1
+                        wf += wk
+                    else:
+                        ov = rad[i] + rad[j] - d - u0n[c]  # state 0: reference overlap (0 for a new contact)
+                        if ov <= 0.0:
                             fn1 = 0.0
-                            ukn[c, 0] = ov
-                        for e in range(1, ukn.shape[1]):
-                            ukn[c, e] = 0.0
-                        for e in range(uks.shape[1]):
-                            uks[c, e] = 0.0
-                        cap = P[q, C_MU] * fn1
-                        if fs1 > cap:
-                            fs1 = cap
-                        elif fs1 < -cap:
-                            fs1 = -cap
-                    else:
-                        # the states: uₑ⁺ = bₑ·uₑ + gₑ·(F⁺ + F) + hₑ·Δu
-                        if nsn == 1:
-                            ukn[c, 0] = P[q, RN + 4] * ukn[c, 0] + P[q, RN + 5] * (fn1 + fn0) + P[q, RN + 6] * dul_n
+                            fs1 = 0.0
                         else:
-                            for e in range(nsn):
-                                r = RN + 3 + 4 * e
-                                ukn[c, e] = P[q, r + 1] * ukn[c, e] + P[q, r + 2] * (fn1 + fn0) + P[q, r + 3] * dul_n
-                        if nss == 1:
-                            uks[c, 0] = P[q, RS + 4] * uks[c, 0] + P[q, RS + 5] * (fs1 + fs0) + P[q, RS + 6] * dul_s
-                        else:
-                            for e in range(nss):
-                                r = RS + 3 + 4 * e
-                                uks[c, e] = P[q, r + 1] * uks[c, e] + P[q, r + 2] * (fs1 + fs0) + P[q, r + 3] * dul_s
-                    wf += wk
-                else:
-                    ov = rad[i] + rad[j] - d - ukn[c, 0]  # state 0: reference overlap (0 for a new contact)
-                    if ov <= 0.0:
-                        fn1 = 0.0
-                        fs1 = 0.0
+                            fn1 = P[q, C_KN] * ov
+                            fs1 = fs0 + P[q, C_KS] * dus
+                            cap = P[q, C_MU] * fn1
+                            if fs1 > cap:
+                                fs1 = cap
+                            elif fs1 < -cap:
+                                fs1 = -cap
+                    wc += 0.5 * (fn0 + fn1 + fc0 + fc1) * dun + 0.5 * (fs0 + fs1) * dus
+                    fn[c] = fn1  # (a bonded contact keeps its law's force; the core's follows from the geometry)
+                    fs[c] = fs1
+                    fx = -(fn1 + fc1) * nx + fs1 * tx  # force on i
+                    fy = -(fn1 + fc1) * ny + fs1 * ty
+                    fbuf[k, i, 0] += fx
+                    fbuf[k, i, 1] += fy
+                    fbuf[k, i, 2] += rad[i] * fs1
+                    fbuf[k, j, 0] -= fx
+                    fbuf[k, j, 1] -= fy
+                    fbuf[k, j, 2] += rad[j] * fs1
+                acc[k, ACC_CONTACT] = wc
+                acc[k, ACC_FRACT] = wf
+            ytop = W[W_YTOP]
+            ybot = W[W_YBOT]
+            vtop = W[W_VTOP]
+            vbot = W[W_VBOT]
+            kw = W[W_KW]
+            ksw = W[W_KSW]
+            muw = W[W_MUW]
+            alpha = W[W_DAMP]
+            hasext = W[W_HASEXT] != 0.0
+            for k in prange(nch):
+                ftop_k = 0.0
+                fbot_k = 0.0
+                wdamp_k = 0.0
+                wplate_k = 0.0
+                wfric_k = 0.0
+                vmax2_k = 0.0
+                wext_k = 0.0
+                for i in range(pch[k], pch[k + 1]):
+                    fx = 0.0
+                    fy = 0.0
+                    tq = 0.0
+                    for kk in range(nch):
+                        if i >= plo[kk] and i <= phi[kk]:
+                            fx += fbuf[kk, i, 0]
+                            fy += fbuf[kk, i, 1]
+                            tq += fbuf[kk, i, 2]
+                            fbuf[kk, i, 0] = 0.0
+                            fbuf[kk, i, 1] = 0.0
+                            fbuf[kk, i, 2] = 0.0
+                    ex = 0.0
+                    ey = 0.0
+                    if hasext:  # (most runs have none: skip the reads)
+                        ex = fext[i, 0]
+                        ey = fext[i, 1]
+                    fx += ex
+                    fy += ey
+                    r = rad[i]
+                    # top plate (surface at ytop, pushes down), bottom plate (at ybot, pushes up)
+                    ov = pos[i, 1] + r - ytop
+                    if ov > 0.0:
+                        f = kw * ov
+                        fy -= f
+                        ftop_k += f
+                        wplate_k += -f * vtop * dt
+                        s1, dw = _plate_shear(fsw[i, 0], (vel[i, 0] - angv[i] * r) * dt, ksw, muw * f)
+                        wfric_k += dw
+                        fsw[i, 0] = s1
+                        fx += s1
+                        tq -= r * s1
+                    elif fsw[i, 0] != 0.0:  # (no store where it is zero already: saves bandwidth)
+                        fsw[i, 0] = 0.0
+                    ov = ybot - (pos[i, 1] - r)
+                    if ov > 0.0:
+                        f = kw * ov
+                        fy += f
+                        fbot_k += f
+                        wplate_k += f * vbot * dt
+                        s1, dw = _plate_shear(fsw[i, 1], (vel[i, 0] + angv[i] * r) * dt, ksw, muw * f)
+                        wfric_k += dw
+                        fsw[i, 1] = s1
+                        fx += s1
+                        tq += r * s1
+                    elif fsw[i, 1] != 0.0:  # (no store where it is zero already: saves bandwidth)
+                        fsw[i, 1] = 0.0
+                    # local (non-viscous) damping: F - alpha |F| sign(v)
+                    vx = vel[i, 0]
+                    vy = vel[i, 1]
+                    om = angv[i]
+                    if alpha > 0.0:
+                        # sign(v) without branches: the signs of neighbouring disks' velocities (spin above all)
+                        # are unpredictable, and mispredicted branches tripled the cost of this pass (measured)
+                        dfx = -alpha * abs(fx) * ((vx > 0.0) * 1.0 - (vx < 0.0) * 1.0)
+                        dfy = -alpha * abs(fy) * ((vy > 0.0) * 1.0 - (vy < 0.0) * 1.0)
+                        dtq = -alpha * abs(tq) * ((om > 0.0) * 1.0 - (om < 0.0) * 1.0)
+                        fx += dfx
+                        fy += dfy
+                        tq += dtq
                     else:
-                        fn1 = P[q, C_KN] * ov
-                        fs1 = fs0 + P[q, C_KS] * dus
-                        cap = P[q, C_MU] * fn1
-                        if fs1 > cap:
-                            fs1 = cap
-                        elif fs1 < -cap:
-                            fs1 = -cap
-                wc += 0.5 * (fn0 + fn1 + fc0 + fc1) * dun + 0.5 * (fs0 + fs1) * dus
-                fn[c] = fn1  # (a bonded contact keeps its law's force; the core's follows from the geometry)
-                fs[c] = fs1
-                fx = -(fn1 + fc1) * nx + fs1 * tx  # force on i
-                fy = -(fn1 + fc1) * ny + fs1 * ty
-                fbuf[k, i, 0] += fx
-                fbuf[k, i, 1] += fy
-                fbuf[k, i, 2] += rad[i] * fs1
-                fbuf[k, j, 0] -= fx
-                fbuf[k, j, 1] -= fy
-                fbuf[k, j, 2] += rad[j] * fs1
-            acc[k, ACC_CONTACT] = wc
-            acc[k, ACC_FRACT] = wf
-        ytop = W[W_YTOP]
-        ybot = W[W_YBOT]
-        vtop = W[W_VTOP]
-        vbot = W[W_VBOT]
-        kw = W[W_KW]
-        ksw = W[W_KSW]
-        muw = W[W_MUW]
-        alpha = W[W_DAMP]
-        hasext = W[W_HASEXT] != 0.0
-        for k in prange(nch):
-            ftop_k = 0.0
-            fbot_k = 0.0
-            wdamp_k = 0.0
-            wplate_k = 0.0
-            wfric_k = 0.0
-            vmax2_k = 0.0
-            wext_k = 0.0
-            for i in range(pch[k], pch[k + 1]):
-                fx = 0.0
-                fy = 0.0
-                tq = 0.0
-                for kk in range(nch):
-                    if i >= plo[kk] and i <= phi[kk]:
-                        fx += fbuf[kk, i, 0]
-                        fy += fbuf[kk, i, 1]
-                        tq += fbuf[kk, i, 2]
-                        fbuf[kk, i, 0] = 0.0
-                        fbuf[kk, i, 1] = 0.0
-                        fbuf[kk, i, 2] = 0.0
-                ex = 0.0
-                ey = 0.0
-                if hasext:  # (most runs have none: skip the reads)
-                    ex = fext[i, 0]
-                    ey = fext[i, 1]
-                fx += ex
-                fy += ey
-                r = rad[i]
-                # top plate (surface at ytop, pushes down), bottom plate (at ybot, pushes up)
-                ov = pos[i, 1] + r - ytop
-                if ov > 0.0:
-                    f = kw * ov
-                    fy -= f
-                    ftop_k += f
-                    wplate_k += -f * vtop * dt
-                    s1, dw = _plate_shear(fsw[i, 0], (vel[i, 0] - angv[i] * r) * dt, ksw, muw * f)
-                    wfric_k += dw
-                    fsw[i, 0] = s1
-                    fx += s1
-                    tq -= r * s1
-                elif fsw[i, 0] != 0.0:  # (no store where it is zero already: saves bandwidth)
-                    fsw[i, 0] = 0.0
-                ov = ybot - (pos[i, 1] - r)
-                if ov > 0.0:
-                    f = kw * ov
-                    fy += f
-                    fbot_k += f
-                    wplate_k += f * vbot * dt
-                    s1, dw = _plate_shear(fsw[i, 1], (vel[i, 0] + angv[i] * r) * dt, ksw, muw * f)
-                    wfric_k += dw
-                    fsw[i, 1] = s1
-                    fx += s1
-                    tq += r * s1
-                elif fsw[i, 1] != 0.0:  # (no store where it is zero already: saves bandwidth)
-                    fsw[i, 1] = 0.0
-                # local (non-viscous) damping: F - alpha |F| sign(v)
-                vx = vel[i, 0]
-                vy = vel[i, 1]
-                om = angv[i]
-                if alpha > 0.0:
-                    # sign(v) without branches: the signs of neighbouring disks' velocities (spin above all)
-                    # are unpredictable, and mispredicted branches tripled the cost of this pass (measured)
-                    dfx = -alpha * abs(fx) * ((vx > 0.0) * 1.0 - (vx < 0.0) * 1.0)
-                    dfy = -alpha * abs(fy) * ((vy > 0.0) * 1.0 - (vy < 0.0) * 1.0)
-                    dtq = -alpha * abs(tq) * ((om > 0.0) * 1.0 - (om < 0.0) * 1.0)
-                    fx += dfx
-                    fy += dfy
-                    tq += dtq
-                else:
-                    dfx = 0.0
-                    dfy = 0.0
-                    dtq = 0.0
-                vx1 = vx + fx * minv[i] * dt
-                vy1 = vy + fy * minv[i] * dt
-                om1 = om + tq * iinv[i] * dt
-                wdamp_k += -(dfx * 0.5 * (vx + vx1) + dfy * 0.5 * (vy + vy1) + dtq * 0.5 * (om + om1)) * dt
-                wext_k += (ex * vx1 + ey * vy1) * dt
-                vel[i, 0] = vx1
-                vel[i, 1] = vy1
-                angv[i] = om1
-                pos[i, 0] += vx1 * dt
-                pos[i, 1] += vy1 * dt
-                vmax2_k = max(vmax2_k, vx1 * vx1 + vy1 * vy1)
-            acc[k, ACC_FTOP] = ftop_k
-            acc[k, ACC_FBOT] = fbot_k
-            acc[k, ACC_DAMP] = wdamp_k
-            acc[k, ACC_PLATE] = wplate_k
-            acc[k, ACC_WALLFRIC] = wfric_k
-            acc[k, ACC_MAXV2] = vmax2_k
-            acc[k, ACC_EXT] = wext_k
-        ftop = 0.0
-        fbot = 0.0
-        vmax2 = 0.0
-        for k in range(nch):
-            ftop += acc[k, ACC_FTOP]
-            fbot += acc[k, ACC_FBOT]
-            vmax2 = max(vmax2, acc[k, ACC_MAXV2])
-            A[A_PLATE] += acc[k, ACC_PLATE]
-            A[A_DAMP] += acc[k, ACC_DAMP]
-            A[A_CONTACT] += acc[k, ACC_CONTACT]
-            A[A_FRACT] += acc[k, ACC_FRACT]
-            A[A_WALLFRIC] += acc[k, ACC_WALLFRIC]
-            A[A_EXT] += acc[k, ACC_EXT]
-        W[W_YTOP] = ytop + vtop * dt
-        W[W_YBOT] = ybot + vbot * dt
-        W[W_TIME] = t + dt
-        W[W_FTOP] = ftop
-        W[W_FBOT] = fbot
-        A[A_FSUM] += 0.5 * (ftop + fbot)  # for the load averaged over a chunk of steps
-        A[A_NSUM] += 1.0
-        if vmax2 > A[A_MAXV2]:
-            A[A_MAXV2] = vmax2
-    return 0
+                        dfx = 0.0
+                        dfy = 0.0
+                        dtq = 0.0
+                    vx1 = vx + fx * minv[i] * dt
+                    vy1 = vy + fy * minv[i] * dt
+                    om1 = om + tq * iinv[i] * dt
+                    wdamp_k += -(dfx * 0.5 * (vx + vx1) + dfy * 0.5 * (vy + vy1) + dtq * 0.5 * (om + om1)) * dt
+                    wext_k += (ex * vx1 + ey * vy1) * dt
+                    vel[i, 0] = vx1
+                    vel[i, 1] = vy1
+                    angv[i] = om1
+                    pos[i, 0] += vx1 * dt
+                    pos[i, 1] += vy1 * dt
+                    vmax2_k = max(vmax2_k, vx1 * vx1 + vy1 * vy1)
+                acc[k, ACC_FTOP] = ftop_k
+                acc[k, ACC_FBOT] = fbot_k
+                acc[k, ACC_DAMP] = wdamp_k
+                acc[k, ACC_PLATE] = wplate_k
+                acc[k, ACC_WALLFRIC] = wfric_k
+                acc[k, ACC_MAXV2] = vmax2_k
+                acc[k, ACC_EXT] = wext_k
+            ftop = 0.0
+            fbot = 0.0
+            vmax2 = 0.0
+            for k in range(nch):
+                ftop += acc[k, ACC_FTOP]
+                fbot += acc[k, ACC_FBOT]
+                vmax2 = max(vmax2, acc[k, ACC_MAXV2])
+                A[A_PLATE] += acc[k, ACC_PLATE]
+                A[A_DAMP] += acc[k, ACC_DAMP]
+                A[A_CONTACT] += acc[k, ACC_CONTACT]
+                A[A_FRACT] += acc[k, ACC_FRACT]
+                A[A_WALLFRIC] += acc[k, ACC_WALLFRIC]
+                A[A_EXT] += acc[k, ACC_EXT]
+            W[W_YTOP] = ytop + vtop * dt
+            W[W_YBOT] = ybot + vbot * dt
+            W[W_TIME] = t + dt
+            W[W_FTOP] = ftop
+            W[W_FBOT] = fbot
+            A[A_FSUM] += 0.5 * (ftop + fbot)  # for the load averaged over a chunk of steps
+            A[A_NSUM] += 1.0
+            if vmax2 > A[A_MAXV2]:
+                A[A_MAXV2] = vmax2
+        return 0
+
+    return run_steps
+
+
+#: the step loop for tables of one-state rows only, and for any table (engine.System picks by params.n_states)
+run_steps = _make_run_steps(False)
+run_steps_rows = _make_run_steps(True)
 
 
 @njit(fastmath=False)

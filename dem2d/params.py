@@ -33,6 +33,8 @@ import numpy as np
 from asphalt_dem.errors import InputError
 from asphalt_dem.phases import is_mortar_bearing
 
+from rheology import discrete
+
 from . import contacts
 from .contacts import core
 
@@ -43,8 +45,11 @@ CLASS_ID = {c: i for i, c in enumerate(CLASSES)}
 #: 12 friction, 13/14 tensile/shear bond strength (N), 15-19 the softening bond (contacts/softening.py: shape,
 #: δcn, δcs, mixed-mode exponent, κ_end; shape 0 = brittle), 20 the hard core's overlap fraction
 #: (contacts/core.py; 1e300: none), then the law's rheology.discrete row per direction (normal, shear: NCOEF
-#: numbers each). Columns 0-9 are free (the law's five numbers before the rows; kept free so that the named
-#: columns kept their positions).
+#: numbers each). Column 0 (C_ONE) is 1 where both rows have the one-state form
+#: (rheology.discrete.one_state_form: at most one state, no Δu term; linear, burgers, spring+burgers), which
+#: the kernel steps on a straight line; other rows take its loop over the states. Columns 1-9 are free (the
+#: law's five numbers before the rows; kept free so that the named columns kept their positions).
+C_ONE = 0
 C_KN, C_KS, C_MU, C_TN, C_TS = 10, 11, 12, 13, 14
 C_CORE = core.C_CORE
 C_ROW_N = 21
@@ -414,6 +419,7 @@ def build_table(d, used, dt, thickness_m, r_bond_m, time_scale=1.0, rap_pct=0.0)
     ``r_bond_m[c]``: the radius used for the bond strength of class c.
     """
     P = np.zeros((len(CLASSES), NCOL))
+    P[:, C_ONE] = 1.0  # (an unused class: zero rows, trivially one-state)
     elems = np.zeros((len(CLASSES), 8))
     elems[:] = np.inf
     kdt = np.zeros((len(CLASSES), 2))
@@ -429,6 +435,7 @@ def build_table(d, used, dt, thickness_m, r_bond_m, time_scale=1.0, rap_pct=0.0)
         i = CLASS_ID[name]
         P[i, C_ROW_N:C_ROW_N + contacts.NCOEF] = row_n
         P[i, C_ROW_S:C_ROW_S + contacts.NCOEF] = row_s
+        P[i, C_ONE] = float(discrete.one_state_form(row_n) and discrete.one_state_form(row_s))
         P[i, C_KN] = kn_el
         P[i, C_KS] = ks_el
         P[i, C_MU] = float(c["friction"]) if "friction" in c else (mu_rap if mu_rap is not None else 0.0)
@@ -446,9 +453,11 @@ def build_table(d, used, dt, thickness_m, r_bond_m, time_scale=1.0, rap_pct=0.0)
 
 
 def n_states(P):
-    """The most internal states any class row of the table carries (at least 1: a frictional contact keeps
-    its reference overlap in state 0)."""
-    return max(1, int(P[:, C_ROW_N].max()), int(P[:, C_ROW_S].max()))
+    """How many internal states per direction the contacts keep: 1 where every class row has the one-state
+    form (C_ONE; a frictional contact keeps its reference overlap in state 0), else NSTATE_MAX (the kernel
+    steps the other rows over all NSTATE_MAX states, unrolled; the padding states have zero coefficients
+    and stay 0)."""
+    return 1 if bool(np.all(P[:, C_ONE] != 0.0)) else contacts.NSTATE_MAX
 
 
 def energy_forms(d, used, thickness_m, rap_pct=0.0):

@@ -133,6 +133,14 @@ def burgers_network_row(Km, Cm, Kk, Ck, Ke, dt):
     return _row(invC + Ke, aF, [(a1, b1, g1, Ke / Kk - g1 * Ke), (dt * _inv(Cm) * invC, 1.0, 0.0, Ke)])
 
 
+def one_state_form(row):
+    """True where the row is F⁺ = a_du·Δu + a_f·F + a₀·u₀, u₀⁺ = b₀·u₀ + g₀·(F⁺ + F): at most one state and
+    no Δu term in it (spring, Burgers, spring+Burgers). A kernel may step such a row on a straight line (a
+    zero-state row: a₀ = b₀ = g₀ = 0, u₀ stays 0) and step the others over all their states."""
+    n = n_states(row)
+    return n == 0 or (n == 1 and row[6] == 0.0)
+
+
 def five_numbers(row):
     """The 2D kernel's (c_du, c_uk, c_f, k_b, k_g) of a row with at most one state and h = 0."""
     n = n_states(row)

@@ -15,9 +15,12 @@ from dem2d_testutil import BURGERS, SPRING_BURGERS, two_disk
 #: generalized Kelvin with two Kelvin elements (retardation times 0.1 s and 2 ms normal, 75 ms and 2 ms shear)
 GK2 = dict(law="gk:2", Kmn=1e6, Cmn=2e5, Kkn=[5e5, 2e6], Ckn=[5e4, 4e3], Kms=8e5, Cms=1.5e5, Kks=[4e5, 1.5e6],
            Cks=[3e4, 3e3])
+#: generalized Kelvin with four Kelvin elements (every state the kernel steps for a row that is not one-state)
+GK4 = dict(law="gk:4", Kmn=1e6, Cmn=2e5, Kkn=[5e5, 2e6, 1e6, 3e6], Ckn=[5e4, 4e3, 2e4, 1.5e4], Kms=8e5, Cms=1.5e5,
+           Kks=[4e5, 1.5e6, 8e5, 2e6], Cks=[3e4, 3e3, 1.2e4, 1e4])
 #: Burgers with an elastic spring in parallel (two states)
 NETWORK = dict(BURGERS, law="burgers+network", Ken=2e5, Kes=1.5e5)
-THROUGH_KERNEL = [BURGERS, SPRING_BURGERS, GK2, NETWORK]
+THROUGH_KERNEL = [BURGERS, SPRING_BURGERS, GK2, GK4, NETWORK]
 IDS = [p["law"] for p in THROUGH_KERNEL]
 
 

@@ -79,3 +79,31 @@ def test_discrete_creep_follows_the_closed_form(gen, creep, args):
     u = discrete.creep_by_recurrence(gen(*args, DT), 2.0, 3000)
     J = creep((np.arange(3000) + 0.5) * DT, *args)
     assert np.allclose(u, 2.0 * J, rtol=1e-5)
+
+
+def test_one_state_form_is_where_the_straight_line_is_the_step():
+    """one_state_form(row) holds exactly where the kernels' straight line F⁺ = a_du·Δu + a_f·F + a₀·u₀,
+    u₀⁺ = b₀·u₀ + g₀·(F⁺ + F) is the row's full step (spring, Burgers, spring+Burgers, gk:1), and not for
+    rows with more states or a Δu term in a state (gk:2, burgers+network)."""
+    rows = {"spring": discrete.spring_row(3e4), "burgers": discrete.burgers_row(**B, dt=DT),
+            "spring+burgers": discrete.spring_burgers_row(5e4, **B, dt=DT),
+            "gk:1": discrete.gk_row(B["Km"], B["Cm"], [B["Kk"]], [B["Ck"]], DT),
+            "gk:2": discrete.gk_row(B["Km"], B["Cm"], [B["Kk"], 3e3], [B["Ck"], 40.0], DT),
+            "network": discrete.burgers_network_row(**B, Ke=4e2, dt=DT)}
+    rows["one state, h ≠ 0"] = rows["burgers"].copy()
+    rows["one state, h ≠ 0"][6] = 0.3
+    rng = np.random.default_rng(1)
+    for name, r in rows.items():
+        n = discrete.n_states(r)
+        agree = True
+        for _ in range(5):
+            F, du, u = rng.normal(), 1e-4 * rng.normal(), rng.normal(size=n) * 1e-4
+            Fg, ug = discrete.step(r, F, u, du)
+            u0 = u[0] if n else 0.0
+            Fl = r[1] * du + r[3] * u0 + r[2] * F
+            ul = r[4] * u0 + r[5] * (Fl + F)
+            agree &= bool(np.isclose(Fl, Fg, rtol=1e-12, atol=0) and np.allclose(ul, ug[:1] if n else 0.0,
+                                                                                 rtol=1e-12, atol=0)
+                          and n <= 1)
+        assert discrete.one_state_form(r) == agree, name
+    assert [discrete.one_state_form(rows[k]) for k in rows] == [True, True, True, True, False, False, False]
