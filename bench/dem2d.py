@@ -1,7 +1,8 @@
 """Benchmark of the 2D DEM (contract: ARCHITECTURE.md "Benchmarks").
 
     python bench/dem2d.py --json OUT.json [--quick] [--repeats R] [--no-itt]
-    python bench/dem2d.py --json OUT.json --threads 1,2 [--quick]    (only the thread cases)
+    python bench/dem2d.py --json OUT.json --threads 1,2 [--quick]    (only the thread cases, new and reference)
+    python bench/dem2d.py --json OUT.json --one-thread --repeats 21  (only the old/new pairs on 1 thread)
     python bench/dem2d.py --json OUT.json --wait-policies [--quick]  (the thread cases per OpenMP wait policy)
     python bench/dem2d.py --json OUT.json --softening-itt
 
@@ -37,8 +38,9 @@ from dem2d.engine import System  # noqa: E402
 from dem2d.fixture import make_disc_specimen  # noqa: E402
 from imaging.specimen_io import Specimen  # noqa: E402
 
-#: the commit whose dem2d engine is the reference (before the shared rheology.discrete rows)
-REF_COMMIT = "16045657d56760d5ad2bb2c7a66a6953ebd6da54"
+#: the commit whose dem2d engine is the reference: main before the shared rheology.discrete rows were merged
+#: (five numbers per law, the hard core and softening included; 1604565, before the hard core, ran at 0.99x it)
+REF_COMMIT = "40fd67257b4e23c8846cdaffa0f93e476d2f77a9"
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -143,41 +145,55 @@ def case_old_new(n_side, threads, steps, repeats, reference):
             tw[which].append(w)
             tc[which].append(c)
     ratio = np.array(tw["old"]) / np.array(tw["new"])
+    rcpu = np.array(tc["old"]) / np.array(tc["new"])  # CPU-time rates: on a loaded machine the wall is the scheduler's
     scale = np.abs(old.fn).max()
     agree = float(max(np.abs(new.fn - old.fn).max(), np.abs(new.fs - old.fs).max()) / scale)
     tag = f"bonded_burgers_{new.N // 1000}k_{threads}t"
     return [_row(tag, new, steps, threads, tw["new"], tc["new"], new_over_old=float(np.median(ratio)),
-                 new_over_old_range=[float(ratio.min()), float(ratio.max())], force_max_rel_diff=agree,
+                 new_over_old_range=[float(ratio.min()), float(ratio.max())],
+                 new_over_old_cpu=float(np.median(rcpu)), new_over_old_cpu_range=[float(rcpu.min()), float(rcpu.max())],
+                 force_max_rel_diff=agree,
                  reference_commit=REF_COMMIT, load_average=[load0, _load()]),
             _row(tag + "_reference", old, steps, threads, tw["old"], tc["old"], reference_commit=REF_COMMIT)]
 
 
-def case_threads(n_side, steps, repeats, threads=(1, 2)):
-    """The engine on 1 and 2 threads back to back (interleaved call by call), with the CPU-time efficiency
-    of the second thread (CPU seconds of one thread / CPU seconds of both for the same steps: 1 = the second
-    thread added no work) and the load average around the case."""
-    ss = {t: _slab_system(System, n_side, t) for t in threads}
+def case_threads(n_side, steps, repeats, threads=(1, 2), reference=None):
+    """The engine (and the reference engine, when given) on 1 and 2 threads back to back, interleaved call
+    by call, with the CPU-time efficiency of the second thread (CPU seconds of one thread / CPU seconds of
+    both for the same steps: 1 = the second thread added no work) and the load average around the case."""
+    engines = {"": System} if reference is None else {"": System, "_reference": reference.System}
+    ss = {}
+    for tag, E in engines.items():
+        for t in threads:
+            import numba
+
+            numba.set_num_threads(t)  # (the reference engine cuts its chunks by numba's current count)
+            ss[tag, t] = _slab_system(E, n_side, t)
     for s in ss.values():
         _step(s, 20)
-    tw = {t: [] for t in threads}
-    tc = {t: [] for t in threads}
+    keys = list(ss)
+    tw = {k: [] for k in keys}
+    tc = {k: [] for k in keys}
     load0 = _load()
     for rep in range(repeats):
-        for t in (threads if rep % 2 == 0 else threads[::-1]):
-            w, c = _timed(lambda: _step(ss[t], steps))
-            tw[t].append(w)
-            tc[t].append(c)
+        for k in (keys if rep % 2 == 0 else keys[::-1]):
+            w, c = _timed(lambda: _step(ss[k], steps))
+            tw[k].append(w)
+            tc[k].append(c)
     load1 = _load()
     out = []
     t1 = threads[0]
-    for t in threads:
+    for tag, t in keys:
         extra = {"load_average": [load0, load1], "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY"),
                  "gomp_spincount": os.environ.get("GOMP_SPINCOUNT")}
+        if tag:
+            extra["reference_commit"] = REF_COMMIT
         if t != t1:
-            sp = np.array(tw[t1]) / np.array(tw[t])
+            sp = np.array(tw[tag, t1]) / np.array(tw[tag, t])
             extra.update(speedup_over_1=float(np.median(sp)), speedup_range=[float(sp.min()), float(sp.max())],
-                         cpu_efficiency=float(np.median(np.array(tc[t1]) / np.array(tc[t]))))
-        out.append(_row(f"threads_{ss[t].N // 1000}k_{t}t", ss[t], steps, t, tw[t], tc[t], **extra))
+                         cpu_efficiency=float(np.median(np.array(tc[tag, t1]) / np.array(tc[tag, t]))))
+        out.append(_row(f"threads_{ss[tag, t].N // 1000}k_{t}t{tag}", ss[tag, t], steps, t, tw[tag, t], tc[tag, t],
+                        **extra))
     return out
 
 
@@ -320,6 +336,8 @@ def main(argv=None):
     ap.add_argument("--softening-itt", action="store_true",
                     help="only the brittle vs softening ITT study (post-peak travel against G/G_min)")
     ap.add_argument("--no-itt", action="store_true", help="leave out the ITT wall-time cases")
+    ap.add_argument("--one-thread", action="store_true",
+                    help="only the old/new pairs on 1 thread (10k and 50k disks; with --repeats for a tighter median)")
     a = ap.parse_args(argv)
     if a.softening_itt:
         rows = softening_itt()
@@ -333,8 +351,9 @@ def main(argv=None):
     cases = []
     if a.threads:
         ts = tuple(int(x) for x in a.threads.split(","))
+        reference = load_reference()
         for n_side, steps in ([(100, 300)] if a.quick else [(100, 1500), (224, 300)]):
-            cs = case_threads(n_side, steps, rep, ts)
+            cs = case_threads(n_side, steps, rep, ts, reference)
             cases += cs
             for c in cs:
                 _print(c)
@@ -351,13 +370,15 @@ def main(argv=None):
                 ("itt", 100.0, 0.45, 1, None), ("itt", 100.0, 0.45, 2, None), ("soft", 100, 500)]
     if a.no_itt:
         plan = [p for p in plan if p[0] != "itt"]
+    if a.one_thread:
+        plan = [p for p in plan if p[0] == "oldnew" and p[2] == 1]
     for p in plan:
         if p[0] == "oldnew":
             if reference is None:
                 continue
             cs = case_old_new(p[1], p[2], p[3], rep, reference)
         elif p[0] == "threads":
-            cs = case_threads(p[1], p[2], rep)
+            cs = case_threads(p[1], p[2], rep, reference=reference)
         elif p[0] == "ref":
             cs = [numpy_reference(p[1], p[2])]
         elif p[0] == "soft":
@@ -415,6 +436,7 @@ def _print(c):
     extra = ""
     if "new_over_old" in c:
         extra += f"  new/old {c['new_over_old']:.3f} ({c['new_over_old_range'][0]:.2f}-{c['new_over_old_range'][1]:.2f})" \
+                 f"  cpu {c['new_over_old_cpu']:.3f} ({c['new_over_old_cpu_range'][0]:.2f}-{c['new_over_old_cpu_range'][1]:.2f})" \
                  f"  forces agree {c['force_max_rel_diff']:.1e}"
     if "speedup_over_1" in c:
         extra += f"  speed-up {c['speedup_over_1']:.2f} ({c['speedup_range'][0]:.2f}-{c['speedup_range'][1]:.2f})" \
