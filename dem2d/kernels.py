@@ -3,11 +3,12 @@
 Layout (structure of arrays, float64 positions: a step's displacement is far below float32 resolution):
 particles ``pos[N,2]``, ``vel[N,2]``, ``angv[N]``, ``rad[N]``, ``minv[N]`` (1/mass), ``iinv[N]``;
 contacts ``ci, cj`` (int32, sorted by i then j), ``ccls`` (class id), ``cflag`` (1 bonded, 0 frictional,
--1 unused), per-contact state ``fn`` (normal force, compression positive), ``fs`` (shear force), ``ukn[M, S]``,
-``uks[M, S]`` (the law's internal states per direction, S the most any class's row carries; for a frictional
-contact ``u0n[c]`` is its reference overlap). Class parameters are rows of ``P`` (columns named in
-params: ``C_*``), the law's rheology.discrete row per direction from ``C_ROW_N`` and ``C_ROW_S``: the
-kernel steps every linear law by its row and never branches on the law (contacts/__init__.py).
+-1 unused), per-contact state ``fn`` (normal force, compression positive), ``fs`` (shear force), ``ukn[S, M]``,
+``uks[S, M]`` (the law's internal states per direction, state-major; S = 1 where every class row has the
+one-state form, else NSTATE_MAX = 4; for a frictional contact ``ukn[0, c]`` is its reference overlap).
+Class parameters are rows of ``P`` (columns named in params: ``C_*``), the law's rheology.discrete row per
+direction from ``C_ROW_N`` and ``C_ROW_S``: the kernel steps every linear law by its row and never branches
+on the law (contacts/__init__.py); ``C_ONE`` picks the one-state straight line or the unrolled 4-state step.
 
 Race freedom: contacts are split into contiguous chunks (one per thread, ``chunk``); chunk k adds its
 forces to its own buffer ``fbuf[k]``; the integration pass sums the buffers per particle. Chunk k touches
@@ -164,7 +165,8 @@ def _make_run_steps(rows):
                             mode = 1  # tensile
                         elif abs(fs1) > P[q, C_TS]:
                             mode = 2  # shear
-                        if P[q, C_CORE] < 1e200:  # the hard core in parallel (contacts/core.py): elastic beyond h·r_min
+                        # the hard core in parallel (contacts/core.py): elastic beyond h·r_min
+                        if P[q, C_CORE] < 1e200:
                             rmn = rad[i] if rad[i] < rad[j] else rad[j]
                             ovc = rad[i] + rad[j] - d - P[q, C_CORE] * rmn
                             if ovc > 0.0:
