@@ -157,3 +157,51 @@ def test_two_disk_stress_relaxation_follows_pfc_closed_form():
     err = np.abs(np.array(fs) - ref) / (u0 * BURGERS["Kmn"])
     assert err.max() < 0.01, err.max()
     assert fs[-1] < 0.2 * u0 * BURGERS["Kmn"]  # it really relaxed
+
+
+def _pushed(lawp):
+    s = two_disk(lawp, damping=0.7)
+    s.fix([0])
+    s.fext[1, 0] = -10.0
+    s.step(300)
+    return s
+
+
+def _continued(s, n=400):
+    out = []
+    for _ in range(4):
+        s.step(n // 4)
+        out.append((s.pos[1, 0], s.fn[0], *s.ukn[:, 0]))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("lawp", [BURGERS, GK4], ids=["burgers", "gk:4"])
+def test_states_survive_rebuilds_and_checkpoints(lawp):
+    """The law's states [S, contacts] (S = 1 for one-state tables, 4 otherwise) through a forced neighbour
+    rebuild and through state()/restore() into a fresh system: the continued creep is bitwise the
+    uninterrupted one. A checkpoint from before the rows (1-D ukn, uks) restores into a one-state table; one
+    with more states than the laws carry is refused."""
+    ref = _pushed(lawp)
+    st = ref.state()
+    assert ref.ukn.shape == (1 if lawp is BURGERS else 4, len(ref.ci)) and np.all(ref.ukn[:, 0] != 0)
+    want = _continued(ref)
+    s = _pushed(lawp)
+    assert s.maybe_rebuild(force=True)
+    assert np.array_equal(_continued(s), want)
+    s = two_disk(lawp, damping=0.7)
+    s.fix([0])
+    s.fext[1, 0] = -10.0
+    s.restore(st)
+    assert np.array_equal(_continued(s), want)
+    if lawp is BURGERS:  # the pre-rows checkpoint layout
+        old = dict(st, ukn=st["ukn"][0].copy(), uks=st["uks"][0].copy())
+        s = two_disk(lawp, damping=0.7)
+        s.fix([0])
+        s.fext[1, 0] = -10.0
+        s.restore(old)
+        assert np.array_equal(_continued(s), want)
+    else:
+        from asphalt_dem.errors import InputError
+
+        with pytest.raises(InputError, match="states"):
+            two_disk(BURGERS).restore(st)
