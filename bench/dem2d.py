@@ -3,6 +3,7 @@
     python bench/dem2d.py --json OUT.json [--quick] [--repeats R] [--no-itt]
     python bench/dem2d.py --json OUT.json --threads 1,2 [--quick]    (only the thread cases, new and reference)
     python bench/dem2d.py --json OUT.json --one-thread --repeats 21  (only the old/new pairs on 1 thread)
+    python bench/dem2d.py --json OUT.json --rows-cost                (run_steps vs run_steps_rows, one slab)
     python bench/dem2d.py --json OUT.json --wait-policies [--quick]  (the thread cases per OpenMP wait policy)
     python bench/dem2d.py --json OUT.json --softening-itt
 
@@ -197,6 +198,37 @@ def case_threads(n_side, steps, repeats, threads=(1, 2), reference=None):
     return out
 
 
+def case_rows_cost(n_side, steps, repeats):
+    """What the general step loop costs one-state classes: the same Burgers slab stepped by
+    ``kernels.run_steps`` and by ``kernels.run_steps_rows`` (an unused class flagged not one-state, so the
+    table takes the general loop and the contacts keep NSTATE_MAX states), interleaved call by call, 1 thread;
+    their forces must be bitwise equal."""
+    a = _slab_system(System, n_side, 1)
+    b = _slab_system(System, n_side, 1)
+    unused = next(i for i, c in enumerate(prm.CLASSES) if c != "mortar")
+    b.P[unused, prm.C_ONE] = 0.0
+    M = len(b.ci)
+    b.ukn = np.zeros((prm.contacts.NSTATE_MAX, M))
+    b.uks = np.zeros((prm.contacts.NSTATE_MAX, M))
+    ss = {"one_state": a, "rows": b}
+    for s in ss.values():
+        _step(s, 20)
+    tw = {k: [] for k in ss}
+    tc = {k: [] for k in ss}
+    load0 = _load()
+    for rep in range(repeats):
+        for k in (list(ss) if rep % 2 == 0 else list(ss)[::-1]):
+            w, c = _timed(lambda: _step(ss[k], steps))
+            tw[k].append(w)
+            tc[k].append(c)
+    rc = np.array(tc["one_state"]) / np.array(tc["rows"])
+    extra = dict(rows_over_one_state_cpu=float(np.median(rc)), rows_over_one_state_cpu_range=[float(rc.min()), float(rc.max())],
+                 forces_bitwise_equal=bool(np.array_equal(a.fn, b.fn) and np.array_equal(a.fs, b.fs)),
+                 load_average=[load0, _load()])
+    return [_row(f"run_steps_{k}_{s.N // 1000}k_1t", s, steps, 1, tw[k], tc[k], **(extra if k == "rows" else {}))
+            for k, s in ss.items()]
+
+
 def numpy_reference(n_side, steps):
     """The same bonded-Burgers step (normal and shear, plates left out) in vectorised numpy, reading the
     one-state rows of the class table."""
@@ -336,6 +368,8 @@ def main(argv=None):
     ap.add_argument("--softening-itt", action="store_true",
                     help="only the brittle vs softening ITT study (post-peak travel against G/G_min)")
     ap.add_argument("--no-itt", action="store_true", help="leave out the ITT wall-time cases")
+    ap.add_argument("--rows-cost", action="store_true",
+                    help="only run_steps vs run_steps_rows on the Burgers slab (what the general loop costs)")
     ap.add_argument("--one-thread", action="store_true",
                     help="only the old/new pairs on 1 thread (10k and 50k disks; with --repeats for a tighter median)")
     a = ap.parse_args(argv)
@@ -349,6 +383,13 @@ def main(argv=None):
         return _wait_policies(a)
     rep = a.repeats or (5 if a.quick else 9)
     cases = []
+    if a.rows_cost:
+        cases = case_rows_cost(100, 300 if a.quick else 600, a.repeats or 21)
+        for c in cases:
+            _print(c)
+        print(f"run_steps_rows / run_steps (CPU time, median of the per-repeat ratios): "
+              f"{cases[1]['rows_over_one_state_cpu']:.3f}, forces bitwise equal: {cases[1]['forces_bitwise_equal']}")
+        return _finish(cases, a)
     if a.threads:
         ts = tuple(int(x) for x in a.threads.split(","))
         reference = load_reference()
