@@ -31,6 +31,32 @@ import numba  # noqa: E402
 
 CACHE = os.environ.get("ASPHALT_DEM_NO_CACHE", "0") != "1"
 
+
+def _distinct_symbol_ids():
+    """Give this process's compiled functions names no other process's cache files can hold.
+
+    numba names every compiled function (its own helpers too) ``NAME$uid``, uid from a counter that starts
+    at 1 in every process, and cached object code keeps those names. Two cache files written by different
+    processes can therefore hold the same name with different bodies — numba's quicksort helpers
+    (``make_quicksort_impl.<locals>.partition``), one the argsort of dem3d's cell list, the other the sort
+    of dem2d's pair keys — and a process that loads both links one body for both (numba issue #10486).
+    Seen here: after a dem2d run, dem3d's ``find_pairs`` (loaded from its cache) sorted its cells with
+    dem2d's sort and found 31 of a DSR cylinder's 178 bonds. Starting the counter at a random 60-bit offset
+    per process keeps names of different processes apart (caches still load: the uid is not in their key).
+    ``tests/core/test_jit_cache.py`` reproduces the collision and checks it is gone."""
+    import itertools
+    import secrets
+
+    try:
+        from numba.core.bytecode import FunctionIdentity
+    except ImportError:  # a numba without this class: nothing to do
+        return
+    if isinstance(getattr(FunctionIdentity, "_unique_ids", None), itertools.count):
+        FunctionIdentity._unique_ids = itertools.count(secrets.randbits(60) + 1)
+
+
+_distinct_symbol_ids()
+
 #: serial kernels: contact laws, helpers called from inside loops
 SERIAL = dict(cache=CACHE, fastmath=True, error_model="numpy", nogil=True)
 #: kernels with prange loops (race-free by construction)
