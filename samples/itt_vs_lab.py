@@ -6,7 +6,7 @@
 Reads the data from ../shared (GPL-3.0: never copied here). Steps (docs/itt_vs_lab.md):
 
 1. sections: per lane, ``--seeds`` synthetic 100 mm sections of the lane's as-produced gradation
-   (dem2d.sections, 0.8 mm disks, grains from 2.36 mm, 7 % air voids), 62 mm thick;
+   (imaging.sections, 0.8 mm disks, grains from 2.36 mm, 7 % air voids), 62 mm thick;
 2. mortar: per lane and ageing, the recovered binder's DSR sweep (pav_h 0 for STOA, 20 for LTOA; 40 as a
    sensitivity) → a Burgers binder at 25 °C → the mortar's Burgers contacts (dem2d.mortar, one
    binder→mortar factor);
@@ -63,7 +63,7 @@ def log(msg):
 
 # ------------------------------------------------------------------------------------------------ inputs
 def sections(data, out, n_seeds, quick):
-    from dem2d.sections import read_gradation, synth_specimens
+    from imaging.sections import read_gradation, synth_specimens
     from imaging.specimen_io import load_specimen
 
     secs, info = {}, {}
@@ -501,7 +501,7 @@ def size_effect(step, data, out, secs, curves_csv, runner, a):
     """Lane 1 STOA specimen r1 on its 100 mm section and on a 152.4 mm section of the same gradation (seed 1,
     same disks), with the calibrated parameters: the lab-frame peak load and displacement at peak of each."""
     from diagnose.dem.calibrate import Problem
-    from dem2d.sections import read_gradation, synth_specimens
+    from imaging.sections import read_gradation, synth_specimens
     from imaging.specimen_io import load_specimen
     from diagnose.dem import read_itt_curves
 

@@ -103,7 +103,7 @@ def write_itt_csv(path, rows):
 #: how a lab specimen larger than the section is represented (written into every output JSON that uses them)
 REPRESENTATION = (
     "Each measured specimen runs on a synthetic section of the gradation (imaging.synth.make_section, truth "
-    "labels -> disks; dem2d.sections.synth_specimen) of diameter D_section (--synth-size-mm), at the lab's "
+    "labels -> disks; imaging.sections.synth_specimen) of diameter D_section (--synth-size-mm), at the lab's "
     "thickness and the lab's strain rate (plate speed x D_section / D_lab, so every Deborah number is the lab's); "
     "its curve is brought to the lab's size by geometric similarity: displacement x L and load x L with "
     "L = D_lab / D_section (2D plane stress: force per thickness ~ stress x diameter). A 152.4 mm x 62 mm "
@@ -118,7 +118,7 @@ class GradationSections:
 
     ``n`` sections per condition (replicate group of the curve file), seeds ``seed + n·g + k`` for the g-th
     condition (conditions in sorted order of their values) and k = 0 … n−1, written to ``out_dir`` as
-    ``sec-cG-sSEED.npz`` by :func:`dem2d.sections.synth_specimens` (reused when the same gradation, seed and
+    ``sec-cG-sSEED.npz`` by :func:`imaging.sections.synth_specimens` (reused when the same gradation, seed and
     options ask again). The measured specimens of a condition, in file order, get its sections round-robin
     (the k-th specimen the section k mod n): deterministic for a given file and seed. A condition column
     ``rap_pct`` sets the sections' RAP share (make_section's ``rap_pct``, % of the coarse aggregate); a section
@@ -128,7 +128,7 @@ class GradationSections:
 
     def __init__(self, arg, out_dir, *, n=3, size_mm=None, seed=1, disk_mm=None, min_grain_mm=None):
         from asphalt_dem.errors import InputError
-        from dem2d.sections import DEFAULTS, read_gradation
+        from imaging.sections import DEFAULTS, read_gradation
 
         if int(n) < 1:
             raise InputError(f"{n} sections per condition", field="--synth-n", fix="use --synth-n 3 (at least 1)")
@@ -168,7 +168,7 @@ class GradationSections:
     def attach(self, ds):
         """Write (or reuse) the sections and give every measured specimen its own."""
         from asphalt_dem.errors import InputError
-        from dem2d.sections import DEFAULTS, synth_specimens
+        from imaging.sections import DEFAULTS, synth_specimens
         from imaging._io import file_sha256
         from asphalt_dem.specimen_io import load_specimen
 
