@@ -9,6 +9,25 @@ from asphalt_dem import replicates
 from asphalt_dem.errors import InputError
 
 
+def measured_sweep(path, test):
+    """The ``test`` rows (``dsr`` or ``dynmod``) of a measurement CSV (the contract schema) as the dict the
+    comparisons below read: ``frequency_Hz``, ``G_star_Pa`` (dsr) or ``E_star_MPa`` (dynmod), ``phase_deg``,
+    ``temperature_C``, ``specimen``, ``condition:NAME`` per condition column, and ``path``."""
+    from asphalt_dem.measurements import load
+
+    m = load([path])
+    if test not in m.sweeps:
+        raise InputError(f"no {test} rows", path=path, field="test",
+                         fix=f"give a measurement CSV with test = {test}")
+    s = m.sweeps[test]
+    scale = 1.0 if test == "dsr" else 1e-6
+    key = "G_star_Pa" if test == "dsr" else "E_star_MPa"
+    return {"frequency_Hz": np.asarray(s.frequency_Hz), key: np.asarray(s.modulus_Pa) * scale,
+            "phase_deg": np.asarray(s.phase_deg), "temperature_C": np.asarray(s.temperature_C, float),
+            "specimen": np.asarray(s.specimen).astype(str),
+            **{f"condition:{c}": np.asarray(v, float) for c, v in s.conditions.items()}, "path": str(path)}
+
+
 def frequency_groups(f_sorted):
     """Group ids of frequencies (asphalt_dem.replicates' rule: within 0.5 %), ascending."""
     return replicates.frequency_groups(f_sorted)

@@ -12,6 +12,8 @@ printed (converted to SI); every value a paper does not print is the project's c
 from __future__ import annotations
 
 import copy
+import json
+from pathlib import Path
 
 from asphalt_dem.errors import InputError
 
@@ -193,3 +195,24 @@ def expand(params, where="--params"):
     base = resolve(params["preset"])
     base.update({k: v for k, v in params.items() if k != "preset"})
     return base
+
+
+def read_params(path):
+    """A ``--params`` file as a dict: a P.json; a ``fit`` JSON (``{"params": {...}}``) is accepted too, and so
+    is the name of a preset or a P.json naming one (``{"preset": NAME, ...overrides}``)."""
+    p = Path(path)
+    if not p.exists() and str(path) in PRESETS:
+        return resolve(str(path))
+    try:
+        data = json.loads(p.read_text())
+    except FileNotFoundError:
+        raise InputError("file not found", path=p, fix="give the path of a JSON parameter file, or a preset name: "
+                         + ", ".join(sorted(PRESETS))) from None
+    except json.JSONDecodeError as e:
+        raise InputError(f"not valid JSON ({e.msg} at line {e.lineno})", path=p,
+                         fix='write e.g. {"Km_Pa": 2e7, "Cm_Pa_s": 4e7, "Kk_Pa": 1e6, "Ck_Pa_s": 5e6}') from None
+    if not isinstance(data, dict):
+        raise InputError("top level must be an object", path=p, fix="write a JSON object of parameters")
+    if isinstance(data.get("params"), dict):
+        data = {**data["params"], **{k: v for k, v in data.items() if k != "params" and not isinstance(v, (dict, list, str))}}
+    return expand(data, str(p))

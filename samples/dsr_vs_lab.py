@@ -23,20 +23,20 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import rheology  # noqa: E402
+from asphalt_dem.errors import InputError  # noqa: E402
 from asphalt_dem.fileio import save_figure, write_json  # noqa: E402
 from asphalt_dem.measurements import load  # noqa: E402
-from asphalt_dem.replicates import sweep_noise  # noqa: E402
 from asphalt_dem.paths import fhwa_dir  # noqa: E402
 from dem3d import dsr  # noqa: E402
-from dem3d._cli_common import measured_sweep  # noqa: E402
+from dem3d.measured import measured_rows, measured_sweep  # noqa: E402
 
 MODELS = ("burgers", "kelvin:4")
 
 
 def replicate_scatter(sw):
-    """The replicate noise floor (%, °) of a sweep: the rule fit, diagnose and dsr report
-    (:func:`asphalt_dem.replicates.sweep_noise`); (None, None) without replicates."""
-    s = sweep_noise(sw)
+    """The replicate noise floor (%, °) of a sweep: :func:`rheology.replicate_scatter`, the floor fit, diagnose
+    and dsr report (the one rule of :mod:`asphalt_dem.replicates`); (None, None) without replicates."""
+    s = rheology.replicate_scatter(sw)
     return (s["G_star_pct"], s["phase_deg"]) if s else (None, None)
 
 
@@ -59,8 +59,9 @@ def main(argv=None):
         meas = measured_sweep(lane, "dsr")
         sweep = load([lane]).sweeps["dsr"]
         for T in temps:
-            iso = sweep.subset(np.abs(sweep.temperature_C - T) <= 0.5)
-            if iso.n == 0:
+            try:
+                iso = sweep.subset(measured_rows(meas, T))  # the rows dsr compares with (the same selection)
+            except InputError:  # this binder has no isotherm at T
                 continue
             scat = replicate_scatter(iso)
             f_all = dsr.measured_curve(meas, T)[0]

@@ -30,7 +30,7 @@ def test_default_itt_parameter_set_is_sheng2020(capsys):
 
 @pytest.mark.parametrize("name", sorted(p3.PRESETS))
 def test_dem3d_preset_printed_is_a_valid_params_file(name, capsys, tmp_path):
-    from dem3d._cli_common import read_params
+    from dem3d.presets import read_params
     from dem3d.dsr import Mastic
     from rheology.contact import gk_macro
 

@@ -16,22 +16,41 @@ ROOT = Path(__file__).resolve().parents[2]
 LANE = ROOT / "samples" / "data" / "fhwa-ptf-binders" / "lane01.csv"
 
 
-@pytest.fixture(scope="module")
-def one_temperature_file(tmp_path_factory):
-    """lane01's 70 °C rows (three replicates, a measured strain_pct column): one file for all three commands."""
+@pytest.fixture(scope="module", params=["as measured", "every step of the rule matters"])
+def one_temperature_file(request, tmp_path_factory):
+    """lane01's 70 °C rows (three replicates, a measured strain_pct column): one file for all three commands.
+
+    The second file makes each step of the rule decide something: each replicate's temperature 0.04 °C and
+    frequencies 0.3 % apart (inside the tolerances: still replicates), and a copy of every row at 2.5× the
+    strain with |G*| × 1.3 (a strain *series*: its own groups; a path that ignored the condition would merge
+    the levels and report a scatter of ~13 %)."""
     lines = LANE.read_text().splitlines()
     head = lines[0].split(",")
-    iT = head.index("temperature_C")
-    keep = [lines[0]] + [ln for ln in lines[1:] if float(ln.split(",")[iT]) == 70.0]
+    iT, iF, iS = head.index("temperature_C"), head.index("frequency_Hz"), head.index("specimen")
+    iE, iG = head.index("strain_pct"), head.index("G_star_Pa")
+    rows = [ln.split(",") for ln in lines[1:] if float(ln.split(",")[iT]) == 70.0]
+    if request.param != "as measured":
+        out = []
+        for r in rows:
+            k = int(r[iS][-1]) - 2  # replicate r1, r2, r3 -> -1, 0, 1
+            r = list(r)
+            r[iT] = f"{70.0 + 0.04 * k:g}"
+            r[iF] = f"{float(r[iF]) * (1 + 0.003 * k):.7g}"
+            hi = list(r)
+            hi[iS] = r[iS] + "-hi"
+            hi[iE] = f"{2.5 * float(r[iE]):.4g}"
+            hi[iG] = f"{1.3 * float(r[iG]):.6g}"
+            out += [r, hi]
+        rows = out
     p = tmp_path_factory.mktemp("rep") / "lane01_70C.csv"
-    p.write_text("\n".join(keep) + "\n")
+    p.write_text("\n".join([lines[0]] + [",".join(r) for r in rows]) + "\n")
     return p
 
 
 def test_fit_diagnose_and_dsr_report_the_same_noise_floor(one_temperature_file, tmp_path):
     import rheology
     from dem3d import dsr
-    from dem3d._cli_common import measured_sweep
+    from dem3d.measured import measured_sweep
     from diagnose.residuals import noise_floor
 
     sw = load([one_temperature_file]).sweep
@@ -44,15 +63,16 @@ def test_fit_diagnose_and_dsr_report_the_same_noise_floor(one_temperature_file, 
     diag = noise_floor(sw).to_json()
     # dsr: compare_with_measured on the rows the command reads (a DEM sweep is not needed for the floor)
     meas = measured_sweep(one_temperature_file, "dsr")
-    fm, Gm, dm = dsr.measured_curve(meas)
+    fm, Gm, dm = dsr.measured_curve(meas, 70.0)  # (--measured-temperature-c 70)
     pts = [{"frequency_Hz": float(f), "G_star_Pa": float(g), "phase_deg": float(d)} for f, g, d in zip(fm, Gm, dm)]
-    dsr_noise = dsr.compare_with_measured({"points": pts, "analytic": pts}, meas)["replicate_noise"]
+    dsr_noise = dsr.compare_with_measured({"points": pts, "analytic": pts}, meas, 70.0)["replicate_noise"]
     lib = rheology.replicate_scatter(sw)
     for key in ("G_star_pct", "phase_deg"):
         vals = [fit_noise[key], diag[key], dsr_noise[key], lib[key]]
         assert max(vals) - min(vals) <= 1e-12 * max(vals), (key, vals)
     assert fit_noise["n_points"] == diag["n_replicate_points"] == dsr_noise["n_points"]
-    # the file's replicates really are scattered by a few percent (not a floor of zero by accident)
+    # the file's replicates really are scattered by a few percent (not a floor of zero by accident), and
+    # the strain series of the second file stays apart (merged, its 1.3× levels would read ~13 %)
     assert 0.5 < diag["G_star_pct"] < 10 and diag["n_replicate_groups"] >= 20
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from asphalt_dem.errors import InputError
 from dem3d import dsr, dynmod
-from dem3d._cli_common import read_params
+from dem3d.presets import read_params
 from dem3d.presets import PRESETS, VIGNALI_TABLE5, expand, resolve
 from dem3d.specimen import phase_volume_fractions, sc_cylinder
 
