@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from dem2d import params as prm  # noqa: E402
 from dem2d.engine import System  # noqa: E402
 from dem2d.fixture import make_disc_specimen  # noqa: E402
-from imaging.specimen_io import Specimen  # noqa: E402
+from asphalt_dem.specimen_io import Specimen  # noqa: E402
 
 
 def slab(n_side, disk_mm=0.5):

@@ -64,7 +64,7 @@ def log(msg):
 # ------------------------------------------------------------------------------------------------ inputs
 def sections(data, out, n_seeds, quick):
     from imaging.sections import read_gradation, synth_specimens
-    from imaging.specimen_io import load_specimen
+    from asphalt_dem.specimen_io import load_specimen
 
     secs, info = {}, {}
     for lane in LANES:
@@ -502,7 +502,7 @@ def size_effect(step, data, out, secs, curves_csv, runner, a):
     same disks), with the calibrated parameters: the lab-frame peak load and displacement at peak of each."""
     from diagnose.dem.calibrate import Problem
     from imaging.sections import read_gradation, synth_specimens
-    from imaging.specimen_io import load_specimen
+    from asphalt_dem.specimen_io import load_specimen
     from diagnose.dem import read_itt_curves
 
     g, src = read_gradation(data / "gradation.csv", "lane1_pct_passing")

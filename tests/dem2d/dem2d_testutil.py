@@ -1,7 +1,7 @@
 import numpy as np
 
 from dem2d.engine import System
-from imaging.specimen_io import Specimen
+from asphalt_dem.specimen_io import Specimen
 
 BURGERS = dict(law="burgers", Kmn=1e6, Cmn=2e5, Kkn=5e5, Ckn=5e4, Kms=8e5, Cms=1.5e5, Kks=4e5, Cks=3e4)
 SPRING_BURGERS = dict(BURGERS, law="spring+burgers", Kn=3e6, Ks=2e6)

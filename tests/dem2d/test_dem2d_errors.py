@@ -11,7 +11,7 @@ from dem2d import params as prm
 from dem2d.engine import System
 from dem2d.fixture import make_disc_specimen
 from dem2d.itt import run_itt
-from imaging.specimen_io import save_specimen
+from asphalt_dem.specimen_io import save_specimen
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import pytest
 from dem2d import kernels as K
 from dem2d.engine import System
 from dem2d_testutil import drive_two_disk, two_disk
-from imaging.specimen_io import Specimen
+from asphalt_dem.specimen_io import Specimen
 
 R = 1e-3
 A = 2 * R * 1.0

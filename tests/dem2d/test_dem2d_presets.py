@@ -116,7 +116,7 @@ def test_params_file_out_of_bounds_names_the_field(patch, field, tmp_path, capsy
         prm.load_params(path=f)
     assert f"[{field}]" in str(e.value) and str(f) in str(e.value) and "fix" in str(e.value)
     spec = tmp_path / "s.npz"
-    from imaging.specimen_io import save_specimen
+    from asphalt_dem.specimen_io import save_specimen
 
     save_specimen(spec, make_disc_specimen(12.0, 0.5, seed=1, grain_mm=(1.0, 2.5)))
     assert main(["itt", str(spec), "--out", str(tmp_path / "o"), "--params", str(f), "--no-progress"]) == 2

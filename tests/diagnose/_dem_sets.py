@@ -51,7 +51,7 @@ def start():
 
 @pytest.fixture(scope="module")
 def spec_dir(items, tmp_path_factory):
-    from imaging.specimen_io import save_specimen
+    from asphalt_dem.specimen_io import save_specimen
 
     d = tmp_path_factory.mktemp("specimens")
     for sid, spec, _ in items:

@@ -47,7 +47,7 @@ def test_gradation_to_specimen_reproduces_coarse_fraction(two_specimens):
     """The aggregate disks carry the gradation's share retained on 2.36 mm, and the grains' own (disk-area)
     gradation its share retained on 4.75 mm, for a dense and a gap grading that differ by 30 points."""
     from imaging.sections import coarse_fraction
-    from imaging.specimen_io import load_specimen
+    from asphalt_dem.specimen_io import load_specimen
 
     for path, grad in ((two_specimens[1], DENSE), (two_specimens[2], GAP)):
         sp = load_specimen(path)
@@ -69,7 +69,7 @@ def test_gradation_to_specimen_reproduces_coarse_fraction(two_specimens):
 
 def test_sections_record_their_seed_and_are_reused(two_specimens):
     from imaging.sections import synth_specimens
-    from imaging.specimen_io import load_specimen
+    from asphalt_dem.specimen_io import load_specimen
 
     out, dense, _ = two_specimens
     man = json.loads((out / "dense" / "sections.json").read_text())
