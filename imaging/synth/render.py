@@ -7,7 +7,7 @@ import numpy as np
 
 from asphalt_dem.errors import InputError
 
-from .shapes import MORTAR, OUTSIDE, RAP, VOID
+from .shapes import AGGREGATE, MORTAR, OUTSIDE, RAP, VOID
 
 
 # -------------------------------------------------------------------------------------- rasterizing
@@ -93,6 +93,20 @@ def _assign_rap(rng, areas, rap_pct):
         if not improved:
             break
     return is_rap
+
+
+def paint_phases(rng, grains, inside, rap_pct, pixel_mm, void_pct):
+    """The phase image of a section from its grain-id image (ids 1..n): grains drawn as RAP by area share
+    (:func:`_assign_rap`), the rest virgin aggregate, mortar elsewhere inside, then the air voids in the
+    mortar (:func:`_place_voids`). Returns (labels uint8, grain_phase uint8 of length n + 1)."""
+    n = int(grains.max())
+    areas = np.bincount(grains.ravel(), minlength=n + 1)[1:].astype(float)
+    is_rap = _assign_rap(rng, areas, rap_pct)
+    grain_phase = np.zeros(n + 1, np.uint8)
+    grain_phase[1:] = np.where(is_rap, RAP, AGGREGATE)
+    labels = np.where(inside, MORTAR, OUTSIDE).astype(np.uint8)
+    labels[grains > 0] = grain_phase[grains[grains > 0]]
+    return _place_voids(rng, labels, pixel_mm, void_pct), grain_phase
 
 
 def _smooth_noise(rng, shape, sigma_px, dtype=np.float32):

@@ -12,7 +12,7 @@ from asphalt_dem.phases import NAMES as _PHASE_NAMES
 
 from .deposit import _surface_height, deposit, overlap_fraction
 from .render import (
-    _assign_rap, _count_touching, _keep_largest_piece, _place_voids, _smooth_noise, rasterize, render
+    _count_touching, _keep_largest_piece, _smooth_noise, paint_phases, rasterize, render
 )
 from .shapes import (
     AC16_DENSE, AGGREGATE, MAX_GRAINS, MORTAR, OUTSIDE, RAP, VOID, _check_gradation, _passing_at,
@@ -266,13 +266,7 @@ def make_section(diameter_mm=100.0, pixel_mm=0.1, rap_pct=20.0, seed=0, gradatio
         grains = lut[grains]
         present = present[keep[1:]]
     n = int(grains.max())
-    areas = np.bincount(grains.ravel(), minlength=n + 1)[1:].astype(float)
-    is_rap = _assign_rap(rng, areas, rap_pct)
-    grain_phase = np.zeros(n + 1, np.uint8)
-    grain_phase[1:] = np.where(is_rap, RAP, AGGREGATE)
-    labels = np.where(inside, MORTAR, OUTSIDE).astype(np.uint8)
-    labels[grains > 0] = grain_phase[grains[grains > 0]]
-    labels = _place_voids(rng, labels, p, void_pct)
+    labels, grain_phase = paint_phases(rng, grains, inside, rap_pct, p, void_pct)
 
     # packing honesty: overlap of the inflated (packed) shapes, rasterized at the same pixel size
     shells = world_polygons(d_eq, shapes, centres, angles, inflate)
@@ -511,14 +505,7 @@ def make_mosaic(diameter_mm=60.0, pixel_mm=0.1, coverage=0.87, seed=0, grain_mm=
     lut[present] = np.arange(1, present.size + 1)
     grains = lut[grains]
     n = int(present.size)
-    areas = np.bincount(grains.ravel(), minlength=n + 1)[1:].astype(float)
-    is_rap = _assign_rap(rng, areas, rap_pct)
-    gp = np.zeros(n + 1, np.uint8)
-    gp[1:] = np.where(is_rap, RAP, AGGREGATE)
-    labels = np.where(inside, MORTAR, OUTSIDE).astype(np.uint8)
-    labels[grains > 0] = gp[grains[grains > 0]]
-    if void_pct > 0:
-        labels = _place_voids(rng, labels, p, void_pct)
+    labels, gp = paint_phases(rng, grains, inside, rap_pct, p, void_pct)  # (no voids: no random draw)
     image = render(rng, labels, grains, gp, p, lighting=lighting, noise=noise, background=background)
     c = ((cols - 1) / 2.0, (rows - 1) / 2.0)
     info = dict(n_grains=n, n_touching=_count_touching(grains), coverage=float(np.count_nonzero(grains) / n_in),
