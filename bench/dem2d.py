@@ -48,7 +48,7 @@ def burgers_params():
 
 def case_engine(n_side, threads, steps, repeats=5):
     """``repeats`` timed calls of ``steps`` steps each, one after the other on the same system; the median
-    call is reported (a two-thread step on this shared VM is stalled now and then by the other vCPU
+    call is reported (a two-thread step on a shared VM is stalled now and then by the other vCPU
     being held up, which a single short timing reports as a halved rate), every call's rate is kept."""
     s = System(slab(n_side), burgers_params(), threads=threads, time_scale=1e4, require_phases=False)
     s.set_plates(-0.05, 0.05)
@@ -301,8 +301,8 @@ def _finish(cases, a):
     eng = [c for c in cases if c["name"].startswith("bonded") and c["n_particles"] == (ref[0]["n_particles"] if ref else -1)]
     if ref and eng:
         print(f"numba / numpy reference (1 thread): {eng[0]['contact_updates_per_s'] / ref[0]['contact_updates_per_s']:.1f}×")
-    print("for reference (PERFORMANCE.md, this machine): LAMMPS gran/hooke/history ~14 M contact updates per "
-          "CPU-s, bpm/rotational ~3 M bond updates per CPU-s")
+    print("for reference (measured once on the project's shared 2-core machine, docs/dem2d.md 'Performance'): "
+          "LAMMPS gran/hooke/history ~14 M contact updates per CPU-s, bpm/rotational ~3 M bond updates per CPU-s")
     Path(a.json).parent.mkdir(parents=True, exist_ok=True)
     Path(a.json).write_text(json.dumps({"cases": cases}, indent=2) + "\n")
     return 0

@@ -98,7 +98,7 @@ def recovery(n_draws, only=None):
 
 
 def speed(repeat=5):
-    print("\n## Speed (wall time per fit; shared 2-core machine, noisy)")
+    print("\n## Speed (wall time per fit; noisy where the machine is shared)")
     truth, _, _ = CASES["2s2p1d+tts"]
     sw, _, _ = make_sweep("2s2p1d+tts", truth, seed=1, tref_C=20.0, omega=np.logspace(-1, 2, 40),
                           temperatures_C=(-10, 0, 10, 20, 30, 40, 50, 60, 70, 80))

@@ -20,6 +20,7 @@ import numpy as np
 from asphalt_dem.errors import InputError, SimulationError
 from asphalt_dem.fileio import atomic_path, write_json
 
+from . import kernels as K
 from . import params as prm
 from .engine import System
 from .plates import ConstantRate
@@ -106,8 +107,8 @@ class IttRun:
         self.ctrl = ConstantRate(self.v_sim)
         # start in the steady motion: vertical velocity linear between the plates (no start-up impulse,
         # which would set the whole disc bouncing between the plates at its lowest mode)
-        h = s.W[0] - s.W[1]
-        s.vel[:, 1] = -self.v_sim * (s.pos[:, 1] - 0.5 * (s.W[0] + s.W[1])) / h
+        top, bot = s.W[K.W_YTOP], s.W[K.W_YBOT]
+        s.vel[:, 1] = -self.v_sim * (s.pos[:, 1] - 0.5 * (top + bot)) / (top - bot)
         self.stop_fraction = stop_fraction
         self.max_travel = max_travel_fraction * D
         self.chunk = int(chunk)

@@ -5,8 +5,6 @@ A controller's ``update(system)`` is called between chunks of steps and sets the
 """
 from __future__ import annotations
 
-from . import kernels as K
-
 
 class ConstantRate:
     """Plates close at ``speed`` m/s (simulated time)."""
@@ -32,8 +30,3 @@ class ServoForce:
         v = self.gain * (tgt - s.load())
         v = max(-self.vmax, min(self.vmax, v))
         s.set_plates(-0.5 * v, 0.5 * v)
-
-
-def plate_forces(s):
-    """(top, bottom) plate forces in N."""
-    return float(s.W[K.W_FTOP]), float(s.W[K.W_FBOT])

@@ -15,7 +15,7 @@ Arrays (float64 positions: a step's displacement is far below float32 resolution
 * ``coef`` (T, 2, ROW): the :mod:`rheology.discrete` rows per contact type, direction 0 normal,
   1 shear (the three shear components share the row);
 * ``buf`` (chunks, N, 6): force (3) and moment (3) per particle, one buffer per thread chunk
-  (race-free accumulation, summed in :func:`integrate`; PERFORMANCE.md).
+  (race-free accumulation, summed in :func:`integrate`).
 
 Step n: forces from x⁽ⁿ⁾ and the velocities that moved the particles there (v⁽ⁿ⁻½⁾; the contact
 displacement increment is v_rel·Δt at the contact point), then v⁽ⁿ⁺½⁾ = v⁽ⁿ⁻½⁾ + Δt·F/m,
@@ -364,8 +364,8 @@ def integrate(pos, vel, omg, invm, invI, buf, dt):
     """Sum the chunk buffers, advance free particles, clear the buffers.
 
     Serial on purpose: it streams ~100 B per particle (about 5 ns each), less than what waking a
-    second thread for one more parallel region costs per step (measured on this shared machine, see
-    bench/dem3d.py); one parallel region per step (the contacts) is left."""
+    second thread for one more parallel region costs per step (measured with bench/dem3d.py on a shared
+    2-core machine); one parallel region per step (the contacts) is left."""
     n = pos.shape[0]
     nchunk = buf.shape[0]
     for i in range(n):

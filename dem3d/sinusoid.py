@@ -1,5 +1,5 @@
 """Sinusoid estimates of amplitude ratio and phase lag from sampled signals (what both virtual tests read
-their modulus and phase with; formerly dem3d/fit.py).
+their modulus and phase with).
 
 Three estimates, as the DSR literature uses them: a least-squares fit of offset + linear + quadratic
 drift + sine + cosine over whole steady cycles (the reported one; the drift terms absorb the slowly
