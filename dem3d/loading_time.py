@@ -9,6 +9,7 @@ import numpy as np
 
 from asphalt_dem.errors import InputError
 from rheology import contact as rc
+from rheology.models.burgers import burgers_creep
 
 from .contacts.burgers import Burgers
 from .dsr_specimen import build_specimen
@@ -33,8 +34,7 @@ def burgers_J(params, t):
     """Macroscopic Burgers creep compliance J(t) = 1/Km + t/Cm + (1 − e^{−t/τ})/Kk, τ = Ck/Kk
     (Lin Eq. 3.3 with its misprinted "τ/C_mn" read t/C_mn; Vignali Eqs. 11–14), 1/Pa."""
     p = rc.burgers_macro(params)
-    t = np.asarray(t, float)
-    return 1 / p["Km_Pa"] + t / p["Cm_Pa_s"] + (1 - np.exp(-t * p["Kk_Pa"] / p["Ck_Pa_s"])) / p["Kk_Pa"]
+    return burgers_creep(t, p["Km_Pa"], p["Cm_Pa_s"], p["Kk_Pa"], p["Ck_Pa_s"])
 
 
 def loading_time(reading, omega):

@@ -39,6 +39,10 @@ import numpy as np
 
 from asphalt_dem.jit import INLINE
 
+# the closed forms are the rheology models' own (one formula for model and contact law)
+from .models.burgers import burgers_creep, burgers_modulus_s  # noqa: F401
+from .models.kelvin import gk_creep, gk_modulus_s  # noqa: F401
+
 #: most internal states a row may carry (per direction)
 NSTATE_MAX = 4
 #: numbers per state in a row (aₑ, bₑ, gₑ, hₑ) and the row length
@@ -180,31 +184,14 @@ def creep_by_recurrence(row, F0, n):
 
 # --------------------------------------------------------------------------- closed forms
 def burgers_complex_stiffness(omega, Km, Cm, Kk, Ck):
-    """k*(ω) = 1/(1/Km + 1/(iωCm) + 1/(Kk + iωCk))."""
-    w = np.asarray(omega, dtype=float)
-    return 1.0 / (1.0 / Km + _inv(Cm) / (1j * w) + 1.0 / (Kk + 1j * w * Ck))
-
-
-def burgers_creep(t, Km, Cm, Kk, Ck):
-    """J(t) = 1/Km + t/Cm + (1 − exp(−t·Kk/Ck))/Kk."""
-    t = np.asarray(t, dtype=float)
-    return 1.0 / Km + t * _inv(Cm) + (1.0 - np.exp(-t * Kk / Ck)) / Kk
+    """k*(ω) = 1/(1/Km + 1/(iωCm) + 1/(Kk + iωCk)): the Burgers model's closed form
+    (:func:`rheology.models.burgers.burgers_modulus_s` at s = iω), in contact units."""
+    return burgers_modulus_s(1j * np.asarray(omega, dtype=float), Km, Cm, Kk, Ck)
 
 
 def gk_complex_stiffness(omega, Km, Cm, K, C):
-    w = np.asarray(omega, dtype=float)
-    J = 1.0 / Km + _inv(Cm) / (1j * w)
-    for Ki, Ci in zip(np.atleast_1d(K), np.atleast_1d(C)):
-        J = J + 1.0 / (Ki + 1j * w * Ci)
-    return 1.0 / J
-
-
-def gk_creep(t, Km, Cm, K, C):
-    t = np.asarray(t, dtype=float)
-    J = 1.0 / Km + t * _inv(Cm)
-    for Ki, Ci in zip(np.atleast_1d(K), np.atleast_1d(C)):
-        J = J + (1.0 - np.exp(-t * Ki / Ci)) / Ki
-    return J
+    """k*(ω) of Maxwell + N Kelvin elements: :func:`rheology.models.kelvin.gk_modulus_s` at s = iω."""
+    return gk_modulus_s(1j * np.asarray(omega, dtype=float), Km, Cm, K, C)
 
 
 def spring_burgers_complex_stiffness(omega, K, Km, Cm, Kk, Ck):

@@ -11,6 +11,20 @@ import numpy as np
 
 from ..params import Param
 from . import BaseModel, data_summary, register
+from .kelvin import gk_creep, gk_modulus_s
+
+
+def burgers_modulus_s(s, Km, Cm, Kk, Ck):
+    """G(s) = 1/(1/Km + 1/(s·Cm) + 1/(Kk + s·Ck)) (s = iω: the complex modulus): the generalized Kelvin
+    family's closed form with one element (:func:`rheology.models.kelvin.gk_modulus_s`), for this model and
+    the Burgers contact laws of both DEMs (:func:`rheology.discrete.burgers_complex_stiffness`)."""
+    return gk_modulus_s(s, Km, Cm, Kk, Ck)
+
+
+def burgers_creep(t, Km, Cm, Kk, Ck):
+    """J(t) = 1/Km + t/Cm + (1 − exp(−t·Kk/Ck))/Kk (:func:`rheology.models.kelvin.gk_creep` with one element;
+    model and contact laws, :func:`rheology.discrete.burgers_creep`)."""
+    return gk_creep(t, Km, Cm, Kk, Ck)
 
 
 def burgers_storage_loss(omega, Km, Cm, Kk, Ck):
@@ -46,13 +60,10 @@ class Burgers(BaseModel):
                 Param("Ck_Pa_s", 1e3, unit="Pa·s", doc="Kelvin dashpot")]
 
     def modulus_s(self, s, th):
-        Km, Cm, Kk, Ck = th
-        return 1.0 / (1.0 / Km + 1.0 / (s * Cm) + 1.0 / (Kk + s * Ck))
+        return burgers_modulus_s(s, *th)
 
     def creep(self, t, th):
-        Km, Cm, Kk, Ck = th
-        t = np.asarray(t, float)
-        return 1.0 / Km + t / Cm + (1.0 - np.exp(-t * Kk / Ck)) / Kk
+        return burgers_creep(t, *th)
 
     def relaxation(self, t, th):
         return burgers_relaxation(t, *th)

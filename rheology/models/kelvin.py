@@ -11,6 +11,25 @@ from ..params import Param
 from . import BaseModel, data_summary, register
 
 
+def gk_modulus_s(s, Km, Cm, K, C):
+    """G(s) = 1/(1/Km + 1/(s·Cm) + Σ 1/(Kᵢ + s·Cᵢ)) (s = iω: the complex modulus): the one closed form of
+    the generalized Kelvin family (this model, :mod:`rheology.models.burgers` with one element, and the
+    contact laws of both DEMs through :mod:`rheology.discrete`). Cm = inf (no flow) is allowed."""
+    J = 1.0 / Km + (1.0 / Cm) / s
+    for Ki, Ci in zip(np.atleast_1d(K), np.atleast_1d(C)):
+        J = J + 1.0 / (Ki + s * Ci)
+    return 1.0 / J
+
+
+def gk_creep(t, Km, Cm, K, C):
+    """J(t) = 1/Km + t/Cm + Σ (1 − exp(−t·Kᵢ/Cᵢ))/Kᵢ (the family's one creep compliance; Cm = inf allowed)."""
+    t = np.asarray(t, float)
+    J = 1.0 / Km + t * (1.0 / Cm)
+    for Ki, Ci in zip(np.atleast_1d(K), np.atleast_1d(C)):
+        J = J + (1.0 - np.exp(-t * Ki / Ci)) / Ki
+    return J
+
+
 @register
 class Kelvin(BaseModel):
     name = "kelvin"
@@ -35,18 +54,10 @@ class Kelvin(BaseModel):
         return ps
 
     def modulus_s(self, s, th):
-        J = 1.0 / th[0] + 1.0 / (s * th[1])
-        for i in range(self.n):
-            J = J + 1.0 / (th[2 + 2 * i] + s * th[3 + 2 * i])
-        return 1.0 / J
+        return gk_modulus_s(s, th[0], th[1], th[2::2], th[3::2])
 
     def creep(self, t, th):
-        t = np.asarray(t, float)
-        J = 1.0 / th[0] + t / th[1]
-        for i in range(self.n):
-            K, C = th[2 + 2 * i], th[3 + 2 * i]
-            J = J + (1.0 - np.exp(-t * K / C)) / K
-        return J
+        return gk_creep(t, th[0], th[1], th[2::2], th[3::2])
 
     def guess(self, w, G):
         d = data_summary(w, G)
