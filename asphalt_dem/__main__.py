@@ -1,3 +1,4 @@
+"""``python -m asphalt_dem SUBCOMMAND ...``: the command table of :mod:`asphalt_dem.cli`."""
 import sys
 
 from .cli import main

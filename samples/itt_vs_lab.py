@@ -13,7 +13,7 @@ Reads the data from ../shared (GPL-3.0: never copied here). Steps (docs/itt_vs_l
 3. measured: ideal_ct_points.csv (peak and the 85/75/65 % post-peak points per specimen), loads brought to
    62 mm thickness (×62/t: exact in 2D) and the plate rate to the nominal 50 mm/min; the lab↔section
    similarity is diagnose.dem's (displacement and load × D_lab/D_section, rate / that);
-4. calibrate (diagnose.dem.calibrate's Levenberg–Marquardt) ``stiffness`` and ``strength`` on lane 1 STOA;
+4. calibrate (diagnose.dem.fitting's Levenberg–Marquardt) ``stiffness`` and ``strength`` on lane 1 STOA;
    predict lanes 2–4 STOA and every lane's LTOA with the same factors; the row errors; the diagnosis of
    what is missing; with softening bonds (``softening``) the ladder brittle → softening.
 
@@ -325,7 +325,7 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
 
     from diagnose.dem import Runner
-    from diagnose.dem.calibrate import Calibration, Problem, levenberg_marquardt
+    from diagnose.dem.fitting import Calibration, Problem, levenberg_marquardt
 
     secs, sec_info = sections(data, out, a.seeds, a.quick)
     log(f"sections: {', '.join(f'lane {k}: {len(v)} × {v[0].n} disks' for k, v in secs.items())}")
@@ -388,7 +388,7 @@ def _f(v):
 
 def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runner, a, out, Problem, lm, Calibration,
               prev=None):
-    from diagnose.dem.calibrate import Model  # noqa: F401  (the model's tokens → parameters)
+    from diagnose.dem.fitting import Model  # noqa: F401  (the model's tokens → parameters)
 
     t0 = time.perf_counter()
     soft = {}
@@ -500,7 +500,7 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
 def size_effect(step, data, out, secs, curves_csv, runner, a):
     """Lane 1 STOA specimen r1 on its 100 mm section and on a 152.4 mm section of the same gradation (seed 1,
     same disks), with the calibrated parameters: the lab-frame peak load and displacement at peak of each."""
-    from diagnose.dem.calibrate import Problem
+    from diagnose.dem.fitting import Problem
     from imaging.sections import read_gradation, synth_specimens
     from asphalt_dem.specimen_io import load_specimen
     from diagnose.dem import read_itt_curves
