@@ -120,17 +120,17 @@ def read_dataset(args, curves, out_json, tokens=(), option="--fit"):
     is written."""
     from asphalt_dem.errors import InputError
 
-    from .protocol import read_itt_curves
+    from .protocol import get_test
 
     sections = _sections(args, out_json)
     if sections is None and not args.specimens:
         raise InputError("the measured curves need their DEM specimens", field="--specimens",
                          fix="give --specimens DIR holding DIR/SPECIMEN.npz for every measured specimen, or "
                              "--synth-gradation FILE[:COLUMN] to synthesise sections from the gradation")
-    test = getattr(args, "dem", None) or "itt"
-    ds = read_itt_curves(curves, None, test=test, rate_mm_min=args.rate_mm_min, attach=False)
+    test = get_test(getattr(args, "dem", None) or "itt")
+    ds = test.read(curves, None, rate_mm_min=args.rate_mm_min, attach=False)
     check_condition_effects(ds, tokens, option)
-    ds = read_itt_curves(curves, args.specimens, test=test, rate_mm_min=args.rate_mm_min, sections=sections)
+    ds = test.read(curves, args.specimens, rate_mm_min=args.rate_mm_min, sections=sections)
     return ds, sections
 
 

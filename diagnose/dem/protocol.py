@@ -3,17 +3,19 @@
 A *virtual test* (:class:`VirtualTest`) is what the DEM diagnosis needs to know about one kind of
 laboratory test:
 
-* ``read(paths, specimens_dir)`` → a :class:`Dataset` of measured specimens, each with its DEM specimen;
+* ``read(paths, specimens_dir, **options)`` → a :class:`Dataset` of measured specimens, each with its DEM
+  specimen (the commands read through it: ``asphalt-dem calibrate`` / ``diagnose --dem NAME``);
 * ``settings(ms)`` → the JSON-able test settings of one measured specimen (what a run needs besides the
   specimen and the parameters; part of the cache key);
 * ``simulate(spec, params, settings)`` → a result dict (runs on a Dask worker; raises
   :class:`~asphalt_dem.errors.SimulationError` / :class:`~asphalt_dem.errors.InputError` when refused);
-* ``residuals(ms, result)`` → the residual vector of one specimen (percent units), ``components``;
+* ``residuals(ms, result, scales)`` → the residual vector of one specimen (percent units, each component over
+  its residual scale), ``components``;
 * ``errors(dataset, results)`` → the contract's error measures, and ``noise(dataset)`` → the replicate
   scatter in the same measures and the residual scale of each component.
 
 :data:`TESTS` registers them by name (``--dem NAME``); :class:`ITT` is the indirect tensile test. A virtual
-DSR or dynamic-modulus test plugs in by implementing the same five methods on a frequency sweep.
+DSR or dynamic-modulus test plugs in by implementing the same six methods on a frequency sweep.
 
 ITT geometry (lab ↔ DEM): the DEM specimen's diameter D_dem may differ from the lab's D_lab. The run is made
 on the DEM specimen at the lab's thickness, at the lab's *strain* rate (plate speed × D_dem / D_lab), and
@@ -259,13 +261,16 @@ class VirtualTest:
     #: names of the error measures (contract keys), the first being the headline one
     measures = ()
 
+    def read(self, paths, specimens_dir=None, **kw):  # pragma: no cover - interface
+        raise NotImplementedError
+
     def settings(self, ms):  # pragma: no cover - interface
         raise NotImplementedError
 
     def simulate(self, spec, params, settings):  # pragma: no cover - interface
         raise NotImplementedError
 
-    def residuals(self, ms, result):  # pragma: no cover - interface
+    def residuals(self, ms, result, scales):  # pragma: no cover - interface
         raise NotImplementedError
 
     def errors(self, ds, results):  # pragma: no cover - interface
@@ -340,6 +345,10 @@ class ITT(VirtualTest):
 
     def __init__(self, itt_options=None):
         self.itt_options = dict(itt_options or {})
+
+    def read(self, paths, specimens_dir=None, **kw):
+        """:func:`read_itt_curves` of this test's rows."""
+        return read_itt_curves(paths, specimens_dir, test=self.name, **kw)
 
     def settings(self, ms):
         L, d_lab, t, rate = geometry(ms)
