@@ -29,6 +29,9 @@ import numpy as np
 T_TOL_C = 0.1
 F_TOL = 0.005
 COND_TOL = 0.05
+#: an error within this factor of the noise floor is "at the replicate scatter" (the verdicts of ``diagnose``
+#: and ``diagnose --dem``, and the DEM ladder's stop)
+AT_SCATTER = 1.3
 
 
 def _split(values, within, close):

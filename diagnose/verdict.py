@@ -5,6 +5,8 @@ import math
 
 import numpy as np
 
+from asphalt_dem.replicates import AT_SCATTER
+
 from . import library
 
 _BAND_WORDS = {"low": "low reduced frequencies (long times / high temperatures)",
@@ -186,12 +188,12 @@ def verdict(d):
     if nf.available:
         rg = sN.error["G_star_pct"] / nf.G_star_pct if nf.G_star_pct > 0 else math.inf
         rp = sN.error["phase_deg"] / nf.phase_deg if nf.phase_deg > 0 else math.inf
-        if rg <= 1.3 and rp <= 1.3:
+        if rg <= AT_SCATTER and rp <= AT_SCATTER:
             parts.append(f"Its error is within the replicate scatter ({rg:.2f}× in {_MOD['label']}, {rp:.2f}× in phase).")
         else:
             rest = _where(d.patterns.get("final", []), k=2)
-            over = [f"{q} ({r:.1f}× the scatter)" for q, r in ((_MOD["label"], rg), ("phase", rp)) if r > 1.3]
-            within = [f"{q} ({r:.2f}×)" for q, r in ((_MOD["label"], rg), ("phase", rp)) if r <= 1.3]
+            over = [f"{q} ({r:.1f}× the scatter)" for q, r in ((_MOD["label"], rg), ("phase", rp)) if r > AT_SCATTER]
+            within = [f"{q} ({r:.2f}×)" for q, r in ((_MOD["label"], rg), ("phase", rp)) if r <= AT_SCATTER]
             parts.append("Its error is " + (f"within the replicate scatter in {', '.join(within)} but " if within else "")
                          + f"above it in {' and '.join(over)}" + (": " + "; ".join(rest) if rest else "")
                          + " — the library holds no effect that explains this rest with fewer parameters than "

@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
+from asphalt_dem import replicates
+
 from ..core import Diagnosis as _RheologyDiagnosis
 from ..ranking import F_ALPHA, Step, decide
 from . import effects as E
@@ -37,7 +39,7 @@ from .protocol import get_test
 from .runner import Runner
 
 #: the error is "at the replicate scatter" when both contract measures are within this factor of it
-SCATTER_FACTOR = 1.3
+SCATTER_FACTOR = replicates.AT_SCATTER
 #: an accepted effect moves at least one of its parameters this many standard errors from its null
 WALD_Z = 3.0
 #: the refit's start scan: these multiples of the candidate's difference step from its null

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from asphalt_dem.replicates import AT_SCATTER
+
 from . import effects as E
 
 
@@ -95,7 +97,7 @@ def verdict(d):
     if nz.available:
         rp = sN.error["peak_load_pct"] / nz.peak_load_pct if nz.peak_load_pct > 0 else np.inf
         rc = sN.error["curve_pct"] / nz.curve_pct if nz.curve_pct > 0 else np.inf
-        if rp <= 1.3 and rc <= 1.3:
+        if rp <= AT_SCATTER and rc <= AT_SCATTER:
             parts.append(f"Its error is at the replicate scatter ({rp:.2f}× in peak load, {rc:.2f}× along the curves).")
         else:
             parts.append(f"Its error stays above the replicate scatter ({rp:.1f}× in peak load, {rc:.1f}× along the "
