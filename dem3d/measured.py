@@ -1,4 +1,5 @@
-"""A virtual sweep against measurements: the measured rows at a temperature, the measured curve
+"""A virtual sweep against measurements: the measurement CSV's rows (:func:`measured_sweep`, what
+``--measured`` reads), the measured rows at a temperature, the measured curve
 (replicates averaged by the one rule of :mod:`asphalt_dem.replicates`), its noise floor, and the DEM's and
 the macroscopic model's errors at the sweep points inside the measured range."""
 from __future__ import annotations

@@ -3,7 +3,7 @@ project's two example sets (``dsr-example``, ``dynmod-example``, marked as the p
 
 ``PRESETS`` maps a name to a parameter set (a dict that is a valid ``--params`` file of the command
 named in its ``command`` key); :func:`resolve` returns a copy, or raises :class:`InputError` listing
-the known names. ``dsr``/``dynmod`` accept a preset name wherever they take ``--params P.json``, and
+the known names; :func:`read_params` reads a ``--params`` argument (a file, a ``fit`` JSON or a name). ``dsr``/``dynmod`` accept a preset name wherever they take ``--params P.json``, and
 a P.json may name one (``{"preset": NAME, ...overrides}``). Every value a paper prints is used as
 printed (converted to SI); every value a paper does not print is the project's choice, said so in
 ``provenance`` with the reason. Papers: ``../shared/papers/`` (Lin et al. = 000_*, capsule study =
