@@ -37,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from dem2d import params as prm  # noqa: E402
 from dem2d.engine import System  # noqa: E402
 from dem2d.fixture import make_disc_specimen  # noqa: E402
-from imaging.specimen_io import Specimen  # noqa: E402
+from asphalt_dem.specimen_io import Specimen  # noqa: E402
 
 #: the commit whose dem2d engine is the reference: main before the shared rheology.discrete rows were merged
 #: (five numbers per law, the hard core and softening included; 1604565, before the hard core, ran at 0.99x it)

@@ -1,4 +1,5 @@
-"""A virtual sweep against measurements: the measured rows at a temperature, the measured curve
+"""A virtual sweep against measurements: the measurement CSV's rows (:func:`measured_sweep`, what
+``--measured`` reads), the measured rows at a temperature, the measured curve
 (replicates averaged by the one rule of :mod:`asphalt_dem.replicates`), its noise floor, and the DEM's and
 the macroscopic model's errors at the sweep points inside the measured range."""
 from __future__ import annotations
@@ -7,6 +8,25 @@ import numpy as np
 
 from asphalt_dem import replicates
 from asphalt_dem.errors import InputError
+
+
+def measured_sweep(path, test):
+    """The ``test`` rows (``dsr`` or ``dynmod``) of a measurement CSV (the contract schema) as the dict the
+    comparisons below read: ``frequency_Hz``, ``G_star_Pa`` (dsr) or ``E_star_MPa`` (dynmod), ``phase_deg``,
+    ``temperature_C``, ``specimen``, ``condition:NAME`` per condition column, and ``path``."""
+    from asphalt_dem.measurements import load
+
+    m = load([path])
+    if test not in m.sweeps:
+        raise InputError(f"no {test} rows", path=path, field="test",
+                         fix=f"give a measurement CSV with test = {test}")
+    s = m.sweeps[test]
+    scale = 1.0 if test == "dsr" else 1e-6
+    key = "G_star_Pa" if test == "dsr" else "E_star_MPa"
+    return {"frequency_Hz": np.asarray(s.frequency_Hz), key: np.asarray(s.modulus_Pa) * scale,
+            "phase_deg": np.asarray(s.phase_deg), "temperature_C": np.asarray(s.temperature_C, float),
+            "specimen": np.asarray(s.specimen).astype(str),
+            **{f"condition:{c}": np.asarray(v, float) for c, v in s.conditions.items()}, "path": str(path)}
 
 
 def frequency_groups(f_sorted):

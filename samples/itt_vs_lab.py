@@ -6,14 +6,14 @@
 Reads the data from ../shared (GPL-3.0: never copied here). Steps (docs/itt_vs_lab.md):
 
 1. sections: per lane, ``--seeds`` synthetic 100 mm sections of the lane's as-produced gradation
-   (dem2d.sections, 0.8 mm disks, grains from 2.36 mm, 7 % air voids), 62 mm thick;
+   (imaging.sections, 0.8 mm disks, grains from 2.36 mm, 7 % air voids), 62 mm thick;
 2. mortar: per lane and ageing, the recovered binder's DSR sweep (pav_h 0 for STOA, 20 for LTOA; 40 as a
    sensitivity) → a Burgers binder at 25 °C → the mortar's Burgers contacts (dem2d.mortar, one
    binder→mortar factor);
 3. measured: ideal_ct_points.csv (peak and the 85/75/65 % post-peak points per specimen), loads brought to
    62 mm thickness (×62/t: exact in 2D) and the plate rate to the nominal 50 mm/min; the lab↔section
    similarity is diagnose.dem's (displacement and load × D_lab/D_section, rate / that);
-4. calibrate (diagnose.dem.calibrate's Levenberg–Marquardt) ``stiffness`` and ``strength`` on lane 1 STOA;
+4. calibrate (diagnose.dem.fitting's Levenberg–Marquardt) ``stiffness`` and ``strength`` on lane 1 STOA;
    predict lanes 2–4 STOA and every lane's LTOA with the same factors; the row errors; the diagnosis of
    what is missing; with softening bonds (``softening``) the ladder brittle → softening.
 
@@ -63,8 +63,8 @@ def log(msg):
 
 # ------------------------------------------------------------------------------------------------ inputs
 def sections(data, out, n_seeds, quick):
-    from dem2d.sections import read_gradation, synth_specimens
-    from imaging.specimen_io import load_specimen
+    from imaging.sections import read_gradation, synth_specimens
+    from asphalt_dem.specimen_io import load_specimen
 
     secs, info = {}, {}
     for lane in LANES:
@@ -325,7 +325,7 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
 
     from diagnose.dem import Runner
-    from diagnose.dem.calibrate import Calibration, Problem, levenberg_marquardt
+    from diagnose.dem.fitting import Calibration, Problem, levenberg_marquardt
 
     secs, sec_info = sections(data, out, a.seeds, a.quick)
     log(f"sections: {', '.join(f'lane {k}: {len(v)} × {v[0].n} disks' for k, v in secs.items())}")
@@ -388,7 +388,7 @@ def _f(v):
 
 def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runner, a, out, Problem, lm, Calibration,
               prev=None):
-    from diagnose.dem.calibrate import Model  # noqa: F401  (the model's tokens → parameters)
+    from diagnose.dem.fitting import Model  # noqa: F401  (the model's tokens → parameters)
 
     t0 = time.perf_counter()
     soft = {}
@@ -500,9 +500,9 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
 def size_effect(step, data, out, secs, curves_csv, runner, a):
     """Lane 1 STOA specimen r1 on its 100 mm section and on a 152.4 mm section of the same gradation (seed 1,
     same disks), with the calibrated parameters: the lab-frame peak load and displacement at peak of each."""
-    from diagnose.dem.calibrate import Problem
-    from dem2d.sections import read_gradation, synth_specimens
-    from imaging.specimen_io import load_specimen
+    from diagnose.dem.fitting import Problem
+    from imaging.sections import read_gradation, synth_specimens
+    from asphalt_dem.specimen_io import load_specimen
     from diagnose.dem import read_itt_curves
 
     g, src = read_gradation(data / "gradation.csv", "lane1_pct_passing")

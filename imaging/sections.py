@@ -1,4 +1,7 @@
-"""DEM specimens from a gradation: synthetic sections (imaging.synth) turned into disk specimens.
+"""Disk specimens from a gradation: synthetic sections (imaging.synth) turned into the DEM's disk specimens.
+
+(In imaging, not dem2d: it draws sections and runs the image pipeline, and the DEMs do not import
+imaging; the dem2d ITT reads the ``.npz`` it writes through :mod:`asphalt_dem.specimen_io`.)
 
 Where a measured ITT curve has no section image, its DEM specimen is synthesised from the mixture's
 gradation (``--synth-gradation FILE[:COLUMN]``): :func:`read_gradation` reads one percent-passing column
@@ -86,7 +89,7 @@ def read_gradation(arg, column=None):
             raise InputError(f"row {i} holds a non-finite number", path=path, field=f"row {i}, column {col}",
                              fix="write plain numbers")
         g[s] = p
-    from imaging.synth import _check_gradation
+    from .synth import _check_gradation
 
     try:
         g = _check_gradation(g, field=col)
@@ -102,8 +105,8 @@ def synth_specimen(gradation, seed, *, diameter_mm=DEFAULTS["diameter_mm"], thic
     """One disk specimen of a synthetic section of ``gradation`` (seed ``seed``); the seed, gradation and
     its source are kept in the specimen's extra arrays (``synth_seed``, ``synth_gradation_json``,
     ``synth_source``)."""
-    from imaging.pipeline import process_image
-    from imaging.synth import make_section
+    from .pipeline import process_image
+    from .synth import make_section
 
     agg = aggregate_area_pct(gradation, min_grain_mm)
     sec = make_section(diameter_mm=float(diameter_mm), pixel_mm=float(pixel_mm), rap_pct=float(rap_pct),
@@ -132,7 +135,7 @@ def synth_specimen(gradation, seed, *, diameter_mm=DEFAULTS["diameter_mm"], thic
 def aggregate_area_pct(gradation, min_grain_mm=DEFAULTS["min_grain_mm"]):
     """The coarse aggregate's area share (%) a section of ``gradation`` is drawn with: AGGREGATE_VOLUME_SHARE ×
     the mass percent retained on ``min_grain_mm``, capped at AGGREGATE_MAX_PCT (make_section's packing limit)."""
-    from imaging.synth import _passing_at
+    from .synth import _passing_at
 
     return min(AGGREGATE_VOLUME_SHARE * (100.0 - _passing_at(gradation, float(min_grain_mm))), AGGREGATE_MAX_PCT)
 
@@ -190,7 +193,7 @@ def coarse_fraction(spec, gradation, sieves=(4.75, 9.5)):
     aggregate-disk share of all disks / AGGREGATE_VOLUME_SHARE) against the gradation's 100 − P(dmin);
     ``coarse_retained_pct``: per sieve in ``sieves``, the percent of the coarse (grain) area in grains of
     equivalent diameter above the sieve against the gradation's (100 − P(s)) / (100 − P(dmin))."""
-    from imaging.synth import _passing_at
+    from .synth import _passing_at
 
     dmin = float(np.asarray(spec.extra.get("synth_min_grain_mm", DEFAULTS["min_grain_mm"])))
     ph = np.asarray(spec.phase)
