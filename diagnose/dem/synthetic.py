@@ -53,7 +53,7 @@ def make_itt_set(items, start_params, runner, *, tokens=(), values=None, scatter
     ``tokens``/``values``: the planted model (e.g. ``["stiffness", "strength", "interface:rap"]`` with
     ``{"stiffness": ln 0.5, …}``, fitted units); ``truth`` holds the planted values and each specimen's ε.
     """
-    from .fitting import Model
+    from .fitting import Model, bond_info
 
     values = dict(values or {})
     conds = sorted({c for _, _, cd in items for c in cd})
@@ -63,11 +63,16 @@ def make_itt_set(items, start_params, runner, *, tokens=(), values=None, scatter
     theta = np.array([values.get(n, p.null) for n, p in zip(model.names, model.params)]) if model else None
     jobs = []
     for ms in ds.specimens:
-        p = model.resolved(start_params, theta, ms.conditions) if model else start_params
         st = {"test": "itt", "scale": 1.0, "diameter_lab_mm": float(ms.spec.diameter_mm),
               "thickness_mm": float(ms.spec.thickness_mm), "rate_lab_mm_min": rate_mm_min,
               "rate_dem_mm_min": rate_mm_min, "stop_fraction": stop_fraction,
               "max_travel_fraction": max_travel_fraction, "itt_options": {}}
+        cond = ms.conditions
+        if model is not None and model.needs_bond:
+            # a late effect (softening: G_f relative to the snap-back minimum) needs the run's bond radii, as
+            # Problem.jobs gives them to the diagnosis' own runs
+            cond = {**cond, "_bond": bond_info(ms, start_params, st)}
+        p = model.resolved(start_params, theta, cond) if model else start_params
         jobs.append(Job(ms.spec, ms.spec_hash, p, st))
     res = runner.run(jobs, desc="planted curves")
     rng = np.random.default_rng(seed)

@@ -1,9 +1,19 @@
-"""``friction`` — one factor on the post-breakage friction coefficient of every contact class."""
+"""``friction`` — one factor on the post-breakage friction coefficient of every contact.
+
+The friction in force is a class's own ``friction`` where it gives one, else the start's RAP-dependent table
+``friction_by_rap_pct`` (sheng2020: 0.5/0.3/0.1/0.1 at 0/10/20/40 % RAP, no class friction), else none (0). The
+factor multiplies whichever holds, so at its null (factor 1) the parameter set is the start's own: writing a
+class friction where the start had none would replace the table's values by 0 (friction removed) at every value
+of the factor, the null included.
+"""
 from __future__ import annotations
 
 import math
 
 from . import Effect, Param, register
+
+#: friction coefficients are capped here (the factor's upper bound times a steep 1.0)
+MU_MAX = 5.0
 
 
 @register
@@ -18,5 +28,9 @@ class Friction(Effect):
     def apply(self, params, values, conditions):
         f = math.exp(values["friction"])
         for cl in params["classes"].values():
-            cl["friction"] = min(float(cl.get("friction", 0.0)) * f, 5.0)
+            if "friction" in cl and cl["friction"] is not None:
+                cl["friction"] = min(float(cl["friction"]) * f, MU_MAX)
+        table = params.get("friction_by_rap_pct")
+        if table:
+            params["friction_by_rap_pct"] = {k: min(float(v) * f, MU_MAX) for k, v in table.items()}
         return params
