@@ -31,8 +31,8 @@ from scipy import stats
 from ..core import Diagnosis as _RheologyDiagnosis
 from ..ranking import F_ALPHA, Step, decide
 from . import effects as E
-from .fitting import (MAX_ITER, Point, Problem, _finite, estimate_jitter, levenberg_marquardt, load_start,
-                        refresh_jacobian, rescore, scaling_start)
+from .fitting import (MAX_ITER, START_MAX_STEP, START_TOL, Point, Problem, _finite, _moments, estimate_jitter,
+                      levenberg_marquardt, load_start, refresh_jacobian, rescore, scaling_start)
 from .protocol import get_test
 from .runner import Runner
 
@@ -40,8 +40,11 @@ from .runner import Runner
 SCATTER_FACTOR = 1.3
 #: an accepted effect moves at least one of its parameters this many standard errors from its null
 WALD_Z = 3.0
-#: the refit's start scan: these multiples of the candidate's difference step from its null
-SCAN_STEPS = (1.0, 2.0, 3.0)
+#: the refit's start scan: these multiples of the candidate's difference step from its null (one step to the
+#: other side too: a strong interface, a falling trend)
+SCAN_STEPS = (-1.0, 1.0, 2.0, 3.0)
+#: moment-matching steps of the base factors at each scan point (the profile scan, :func:`profile_scan`)
+PROFILE_MATCH = 2
 BASE = ("stiffness", "strength")
 
 
@@ -361,6 +364,57 @@ def refit_condition_level(prob, rows, cl, r_new, dk):
             "delta_bic": float(n * math.log(max(rss_new, 1e-300) / max(rss_cur, 1e-300)) + dk * math.log(n)),
             "scatter_pct": {q: float(prob.scales[q] / w[i * cl["n_specimens"]]) for i, q in enumerate(cl["kinds"])}}
 
+def profile_scan(prob, model, thetas, desc="scan", n_match=PROFILE_MATCH):
+    """The candidate's scan points, each with the base factors re-matched: ([Point] as scanned, [Point]
+    profiled). An effect that moves the mean peak load or the pre-peak slope (a weaker interface lowers every RAP
+    specimen's peak) is confounded with ``stiffness`` and ``strength``, which the current fit set without it: at
+    the current fit's base factors a scan point pays for the mean shift it adds and looks worse than the null
+    even at the planted value. At each scan point the two moments the calibration's start matches (mean ln peak
+    ratio, mean ln pre-peak slope ratio: :func:`~diagnose.dem.fitting.scaling_start`) are matched again by
+    ``n_match`` secant steps on (ln stiffness, ln strength) — a profile of the fit along the candidate's own
+    parameters, all scan points in one batch per step; the best point of each (lowest RSS) is returned."""
+    pts = prob.evaluate(model, thetas, desc=f"{desc}: scan") if thetas else []
+    names = model.names
+    if not pts or "stiffness" not in names or "strength" not in names:
+        return pts, list(pts)
+    js, jt = names.index("stiffness"), names.index("strength")
+    lo, hi = model.bounds()
+    best, cur, mom, B = list(pts), list(pts), [None] * len(pts), [None] * len(pts)
+    for i, p in enumerate(pts):
+        if p.ok:
+            mom[i], which = _moments(prob, p)
+            B[i] = np.array([[0.0, 1.0], [1.0, 0.0]]) if which == "slope" else np.array([[0.0, 1.0], [-1.0, 1.0]])
+    for it in range(n_match):
+        idx, new = [], []
+        for i, p in enumerate(cur):
+            if mom[i] is None or np.max(np.abs(mom[i])) < START_TOL:
+                continue
+            try:
+                d = np.linalg.solve(B[i], -mom[i])
+            except np.linalg.LinAlgError:
+                continue
+            d *= min(1.0, START_MAX_STEP / max(np.max(np.abs(d)), 1e-300))
+            t = p.theta.copy()
+            t[js] += d[0]
+            t[jt] += d[1]
+            idx.append(i)
+            new.append(np.clip(t, lo, hi))
+        if not new:
+            break
+        for i, t, q in zip(idx, new, prob.evaluate(model, new, desc=f"{desc}: profile {it + 1}")):
+            if not q.ok:
+                mom[i] = None
+                continue
+            mn = _moments(prob, q)[0]
+            dth = np.array([t[js] - cur[i].theta[js], t[jt] - cur[i].theta[jt]])
+            if float(dth @ dth) > 0:
+                B[i] = B[i] + np.outer(mn - mom[i] - B[i] @ dth, dth) / float(dth @ dth)
+            cur[i], mom[i] = q, mn
+            if q.rss < best[i].rss:
+                best[i] = q
+    return pts, best
+
+
 def _gn_rss(J, r):
     """RSS after the (unconstrained) Gauss–Newton step of the linearisation."""
     delta = np.linalg.lstsq(J, -r, rcond=None)[0]
@@ -419,7 +473,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             m2 = info["model"]
             p0 = Point(info["theta"], fit.point.r, fit.point.results, [])
             th0, J0 = info["theta"], info["J"]
-            # a scan along the candidate's own parameters, in its difference steps from the null (1, 2, 3 steps;
+            # a scan along the candidate's own parameters, in its difference steps from the null (SCAN_STEPS,
             # the current fit's parameters held): an effect with a kink (a weakening interface takes over as the
             # limiting bond) or one seen on a single kind is not found by the pooled Gauss-Newton step from the
             # null; the refit starts from the best point (with a fresh finite-difference Jacobian there)
@@ -429,11 +483,15 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                 th = info["theta"].copy()
                 for j in range(fit.k, len(m2.params)):
                     th[j] += mult * m2.params[j].step
-                scan.append(np.clip(th, lo, hi))
-            pts = prob.evaluate(m2, scan, desc=f"refit +{t}: scan")
-            cand[t]["scan"] = [{"factors": m2.public(th), "rss": (pt.rss if pt.ok else None)}
-                               for th, pt in zip(scan, pts)]
-            best = min((pt for pt in pts if pt.ok), key=lambda pt: pt.rss, default=None)
+                th = np.clip(th, lo, hi)
+                if np.array_equal(th[fit.k:], info["theta"][fit.k:]) or any(np.array_equal(th, x) for x in scan):
+                    continue  # a step clipped onto the null (a bound there) or onto another scan point
+                scan.append(th)
+            held, prof = profile_scan(prob, m2, scan, desc=f"refit +{t}")
+            cand[t]["scan"] = [{"factors": m2.public(a.theta), "rss": (a.rss if a.ok else None),
+                                "profiled": m2.public(b.theta), "profiled_rss": (b.rss if b.ok else None)}
+                               for a, b in zip(held, prof)]
+            best = min((pt for pt in prof if pt.ok), key=lambda pt: pt.rss, default=None)
             if best is not None and best.rss < p0.rss:
                 p0, th0, J0 = best, best.theta, None
             try:
