@@ -43,6 +43,9 @@ WALD_Z = 3.0
 #: the refit's start scan: these multiples of the candidate's difference step from its null (one step to the
 #: other side too: a strong interface, a falling trend)
 SCAN_STEPS = (-1.0, 1.0, 2.0, 3.0)
+#: the signature gate: a refit tested at the condition level must lower the condition-level residual on its
+#: signature's kinds at this significance (a confirmation of the pooled gates, which hold the 0.001 level)
+SIGNATURE_ALPHA = 0.05
 #: moment-matching steps of the base factors at each scan point (the profile scan, :func:`profile_scan`)
 PROFILE_MATCH = 2
 BASE = ("stiffness", "strength")
@@ -55,6 +58,7 @@ class DemStep(Step):
 
     per_specimen: list = field(default_factory=list)
     discrimination: str = ""
+    resolution: dict = field(default_factory=dict)  # per component: the fit's RMS / the runs' jitter
 
     @property
     def ladder_bic(self):
@@ -74,7 +78,7 @@ class DemStep(Step):
                 "rss": self.fit.rss, "factors": self.fit.model.public(self.fit.theta),
                 "stderr": dict(zip(self.fit.model.names, map(float, pub))),
                 "candidates": self.candidates, "skipped": self.skipped, "accepted": self.accepted,
-                "tie": self.tie, "discrimination": self.discrimination, "rejected": self.rejected, "iterations": self.fit.iterations,
+                "tie": self.tie, "discrimination": self.discrimination, "resolution": self.resolution, "rejected": self.rejected, "iterations": self.fit.iterations,
                 "wall_s": round(self.wall_s, 3)}
 
 
@@ -142,6 +146,29 @@ def within_scatter(error, noise):
         return False
     return (error["peak_load_pct"] <= SCATTER_FACTOR * noise.peak_load_pct
             and error["curve_pct"] <= SCATTER_FACTOR * noise.curve_pct)
+
+
+def resolution(prob, results):
+    """Per residual component, the current fit's RMS (percent) over the runs' jitter (at least the component's
+    floor): ({component: ratio}, all ≤ ``SCATTER_FACTOR``). Each curve runs on its own specimen, so a right
+    model leaves the runs' resolution plus the lab's specimen-to-specimen load scatter — not the replicate
+    scatter, which holds the specimens' microstructure that the DEM reproduces specimen by specimen (measured
+    on the hidden-effect matrix: on a null set the base's RMS is at the jitter in every component, with an
+    effect missing its peak-load RMS is 2.4-3.5 × the jitter while the contract measures sit at the replicate
+    scatter). Without a jitter probe: ({}, True)."""
+    from .protocol import MIN_SCALE
+
+    jit = prob.noise.jitter or {}
+    if not jit:
+        return {}, True
+    comp = {c: [] for c in prob.test.components}
+    for ms, r in zip(prob.ds.specimens, results):
+        parts = prob.test.residual_parts(ms, r)
+        for c in comp:
+            comp[c].extend(parts[c].tolist())
+    ratio = {c: float(np.sqrt(np.mean(np.square(v)))) / max(jit.get(c, 0.0), MIN_SCALE[c])
+             for c, v in comp.items() if v}
+    return ratio, all(x <= SCATTER_FACTOR for x in ratio.values())
 
 
 def _step(prob, fit, t0):
@@ -438,6 +465,10 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
         if not toks:
             break
         at_scatter = within_scatter(step.error, prob.noise)
+        res_ratio, at_res = resolution(prob, fit.point.results)
+        step.resolution = res_ratio
+        # the shortcut "at the scatter" holds only where the fit is also at the runs' own resolution
+        at_scatter = at_scatter and at_res
         sc = _score(prob, fit, toks, log=log)
         # a candidate tested on its signature's kinds is ranked by that test, the others by the pooled BIC
         order = sorted(sc, key=lambda t: (sc[t]["p"] if sc[t]["cl"] is not None else 1.0, sc[t]["dbic"]))
@@ -460,7 +491,9 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                 step.rejected = {"effect": order[0] if order else None,
                                  "reason": (f"the error is at the replicate scatter (peak load "
                                             f"{step.error['peak_load_pct']:.2f} % vs {prob.noise.peak_load_pct:.2f} %, "
-                                            f"curve {step.error['curve_pct']:.2f} % vs {prob.noise.curve_pct:.2f} %) "
+                                            f"curve {step.error['curve_pct']:.2f} % vs {prob.noise.curve_pct:.2f} %"
+                                            f"; every residual component within {SCATTER_FACTOR:g} × the runs' "
+                                            f"jitter) "
                                             f"and no candidate's score is significant (best p = "
                                             f"{sc[order[0]]['p']:.2g} ≥ {F_ALPHA:g})" if order else "no candidates")}
                 step.wall_s += time.perf_counter() - t0
@@ -516,8 +549,24 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             cand[t].update(cinfo)
             refits.append((t, f2, cinfo))
         step.candidates = list(cand.values())
+        # the signature gate: an effect tested on its signature's kinds at the condition level must explain its
+        # signature there with its refit's own runs — a pooled gain that the condition-level residual on those
+        # kinds does not share is a luckier point of the runs' jitter elsewhere (measured: mortar:rap_pct on
+        # a planted-friction set, pooled BIC -23, its condition-level residual 24 -> 40, p = 1)
+        off = [x for x in refits if "condition_level_refit" in x[2]
+               and not x[2]["condition_level_refit"]["p"] < SIGNATURE_ALPHA]
+        for t, _, ci in off:
+            cl = ci["condition_level_refit"]
+            cand[t]["rejected"] = ci["rejected"] = (
+                f"its refit does not explain its signature ({', '.join(sc[t]['cl']['kinds'])}) across the "
+                f"conditions: condition-level F = {cl['F']:.3g}, p = {cl['p']:.2g} ≥ {SIGNATURE_ALPHA:g} "
+                f"(residual {cl['rss_cur']:.3g} -> {cl['rss_new']:.3g})")
+        gated = refits
+        refits = [x for x in refits if x not in off]
         if not refits:
-            if order:
+            if gated:
+                step.rejected = {"effect": gated[0][0], "reason": gated[0][2]["rejected"]}
+            elif order:
                 step.rejected = {"effect": order[0], "reason": (
                     "no candidate's predicted BIC falls, so none was refitted" if not tofit else
                     "no candidate could be refitted")}
