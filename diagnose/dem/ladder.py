@@ -324,7 +324,11 @@ def condition_level(prob, rows, r0, J0, cols, kinds):
     kind-level residual after the current model's own columns and RSS_new after those plus the effect's,
     F = (RSS_cur − RSS_new) / k on (k, S − G). Returns a dict (with ``a``, ``X``, ``w`` for the refit's
     check), or None when the test does not apply (no named kinds, or fewer than 2 replicate degrees of freedom)."""
-    kinds = [q for q in kinds if q in prob.test.components]
+    spec, comp = rows
+    S_all = len(prob.ds.specimens)
+    # a kind the data do not hold on every specimen (sparse curves: no pre-peak points) is left out
+    kinds = [q for q in kinds if q in prob.test.components
+             and all(np.any((spec == s) & (comp == q)) for s in range(S_all))]
     groups = list(prob.ds.groups().values())
     S, G = len(prob.ds.specimens), len(groups)
     dfw = S - G

@@ -13,8 +13,12 @@ class MortarCol(ColumnEffect):
     name = "mortar"
     meaning = ("the mortar changes with COL (ageing time, rejuvenator dose, temperature): its Burgers stiffness "
                "× exp(a·COL), viscosity × exp(b·COL), the mortar-bearing bond strengths × exp(c·COL)")
-    signature = "peak load and displacement at peak both move with COL"
-    kinds = ("peak_load", "displacement_at_peak")  # the residual components the signature names
+    signature = "the pre-peak slope, peak load and displacement at peak move with COL"
+    # the residual components the signature names: the mortar's Burgers stiffness acts first on the pre-peak
+    # slope (before bonds break the response is the contacts' own, the least jittery component); without it the
+    # condition-level test saw a planted ageing (stiffness x 1.8 over 0-40 h) only through the displacement at
+    # peak, the jitteriest component (38 % run jitter), and scored it p = 0.82
+    kinds = ("pre_peak", "peak_load", "displacement_at_peak")
     verdict = "the mortar's stiffness, viscosity and strength change with COL"
     # (bounds and steps per unit of COL: ColumnEffect.params)
     PARAMS = (Param("mortar_COL_a"), Param("mortar_COL_b"), Param("mortar_COL_c"))
