@@ -10,14 +10,19 @@
    specimen) are appended to the current fit's Jacobian (the calibration's own sensitivities, reused); the
    score is n·R² of the residual on them (Rao's score statistic, χ²(k) under "absent"), the predicted BIC
    change n·ln(1 − R²) + k ln n ranks the candidates.
-4. **Refit.** The strongest ``refit_top`` candidates are refitted by Levenberg–Marquardt from the current fit
-   with the extended Jacobian, updated by Broyden from each trial (one run per specimen per iteration).
+4. **Refit.** The strongest ``refit_top`` candidates are refitted by Levenberg–Marquardt, from the best point
+   of a *profile scan* along the candidate's own parameters (``SCAN_STEPS`` difference steps, each point with
+   the base factors re-matched: :func:`profile_scan`), updating the Jacobian by Broyden from each trial (one
+   run per specimen per iteration).
 5. **Accept.** The refit with the lowest BIC = n ln(RSS/n) + k ln n (ties within ``TIE_BIC`` go to fewer
    parameters) is accepted only if BIC falls by more than ``BIC_MARGIN``, the F test (ΔRSS/Δk)/(RSS/(n−k))
    gives p < ``F_ALPHA`` (the rheology diagnose's constants) and one new parameter is ≥ ``WALD_Z`` standard
-   errors from its null. When the current error is already at the replicate scatter (both measures within
-   ``SCATTER_FACTOR`` × the scatter) only a candidate whose score is significant at ``F_ALPHA`` is refitted:
-   ``missing`` = [] when the base explains the curves within the scatter.
+   errors from its null; a candidate with a condition-level test must also lower the condition-level residual
+   on its signature's kinds with its refit (p < ``SIGNATURE_ALPHA``). When the current error is already at the
+   replicate scatter (both measures within ``SCATTER_FACTOR`` × the scatter) *and* at the runs' own resolution
+   (every component's RMS within ``SCATTER_FACTOR`` × the run jitter, :func:`resolution`) only a candidate
+   whose score is significant at ``F_ALPHA`` is refitted: ``missing`` = [] when the base explains the curves
+   within the scatter.
 """
 from __future__ import annotations
 

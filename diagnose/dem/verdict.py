@@ -60,8 +60,19 @@ def verdict(d):
     if not d.missing:
         rej = s0.rejected
         why = f" ({rej['effect']}: {rej['reason']})" if rej and rej.get("effect") else ""
-        parts.append(f"No effect of the library earns its parameters{why}: the calibrated base explains these "
-                     "curves as far as they can show.")
+        res = getattr(s0, "resolution", None) or {}
+        over = {c: v for c, v in res.items() if v > 1.3}
+        if over:
+            # the base misses by more than the runs' resolution, yet no effect explains it with its own runs
+            parts.append(f"No effect of the library earns its parameters{why}. The base's residual is above the runs' "
+                         "own resolution (" + ", ".join(f"{c.replace('_', ' ')} {v:.1f}× the run jitter"
+                                                      for c, v in over.items())
+                         + "): something these curves show is not explained, but no effect of the library pins it "
+                         "against the runs' jitter with these specimens and conditions (larger specimens, more "
+                         "replicates or conditions that move the effect would tell).")
+        else:
+            parts.append(f"No effect of the library earns its parameters{why}: the calibrated base explains these "
+                         "curves as far as they can show.")
     else:
         for i, tok in enumerate(d.missing):
             st = d.steps[i + 1]
