@@ -97,9 +97,11 @@ def verdict(d):
                 parts.append(f"On the same residual kind(s) the rivals explain less of the pattern across the "
                              f"conditions: " + ", ".join(f"{x['effect']} p = {x['condition_level']['p']:.2g}"
                                                          for x in rivals)
-                             + (f" ({tok} acts only where its phase is: e.g. a 0 % RAP condition is untouched, where "
-                                "a condition trend exp(c·x) moves every condition)" if tok.startswith("interface:")
-                                else "") + ".")
+                             + ((f" ({tok} acts only where its phase is: e.g. a 0 % RAP condition is untouched, where "
+                                 "a condition trend exp(c·x) moves every condition)" if tok == "interface:rap" else
+                                 f" ({tok} acts only on the bonds of its phase, which the conditions hold in different "
+                                 "amounts, where a condition trend exp(c·x) moves every condition)")
+                                if tok.startswith("interface:") else "") + ".")
         rej = sN.rejected
         extra = f" (closest: {rej['effect']} — {rej['reason']})" if rej and rej.get("effect") else ""
         parts.append(f"After that no further effect earns its parameters{extra}; the final model is {sN.model}.")
