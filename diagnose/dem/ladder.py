@@ -158,9 +158,10 @@ def resolution(prob, results):
     floor): ({component: ratio}, all ≤ ``SCATTER_FACTOR``). Each curve runs on its own specimen, so a right
     model leaves the runs' resolution plus the lab's specimen-to-specimen load scatter — not the replicate
     scatter, which holds the specimens' microstructure that the DEM reproduces specimen by specimen (measured
-    on the hidden-effect matrix: on a null set the base's RMS is at the jitter in every component, with an
-    effect missing its peak-load RMS is 2.4-3.5 × the jitter while the contract measures sit at the replicate
-    scatter). Without a jitter probe: ({}, True)."""
+    on the hidden-effect matrix: on the 2 % null set the base's RMS is at the jitter in every component, on the
+    3 % one 1.7 × in peak load — the lab's scatter adds to the load components; with an effect missing the
+    peak-load RMS is 2.4-3.5 × the jitter while the contract measures sit at the replicate scatter). It only
+    decides whether the shortcut applies; the gates decide what is named. Without a jitter probe: ({}, True)."""
     from .protocol import MIN_SCALE
 
     jit = prob.noise.jitter or {}

@@ -67,9 +67,10 @@ def verdict(d):
             parts.append(f"No effect of the library earns its parameters{why}. The base's residual is above the runs' "
                          "own resolution (" + ", ".join(f"{c.replace('_', ' ')} {v:.1f}× the run jitter"
                                                       for c, v in over.items())
-                         + "): something these curves show is not explained, but no effect of the library pins it "
-                         "against the runs' jitter with these specimens and conditions (larger specimens, more "
-                         "replicates or conditions that move the effect would tell).")
+                         + "): that is the lab's own specimen-to-specimen scatter (which the jitter does not hold) "
+                         "or an effect that no effect of the library pins against the runs' jitter with these "
+                         "specimens and conditions (larger specimens, more replicates or conditions that move the "
+                         "effect would tell).")
         else:
             parts.append(f"No effect of the library earns its parameters{why}: the calibrated base explains these "
                          "curves as far as they can show.")
