@@ -10,14 +10,19 @@
    specimen) are appended to the current fit's Jacobian (the calibration's own sensitivities, reused); the
    score is n·R² of the residual on them (Rao's score statistic, χ²(k) under "absent"), the predicted BIC
    change n·ln(1 − R²) + k ln n ranks the candidates.
-4. **Refit.** The strongest ``refit_top`` candidates are refitted by Levenberg–Marquardt from the current fit
-   with the extended Jacobian, updated by Broyden from each trial (one run per specimen per iteration).
+4. **Refit.** The strongest ``refit_top`` candidates are refitted by Levenberg–Marquardt, from the best point
+   of a *profile scan* along the candidate's own parameters (``SCAN_STEPS`` difference steps, each point with
+   the base factors re-matched: :func:`profile_scan`), updating the Jacobian by Broyden from each trial (one
+   run per specimen per iteration).
 5. **Accept.** The refit with the lowest BIC = n ln(RSS/n) + k ln n (ties within ``TIE_BIC`` go to fewer
    parameters) is accepted only if BIC falls by more than ``BIC_MARGIN``, the F test (ΔRSS/Δk)/(RSS/(n−k))
    gives p < ``F_ALPHA`` (the rheology diagnose's constants) and one new parameter is ≥ ``WALD_Z`` standard
-   errors from its null. When the current error is already at the replicate scatter (both measures within
-   ``SCATTER_FACTOR`` × the scatter) only a candidate whose score is significant at ``F_ALPHA`` is refitted:
-   ``missing`` = [] when the base explains the curves within the scatter.
+   errors from its null; a candidate with a condition-level test must also lower the condition-level residual
+   on its signature's kinds with its refit (p < ``SIGNATURE_ALPHA``). When the current error is already at the
+   replicate scatter (both measures within ``SCATTER_FACTOR`` × the scatter) *and* at the runs' own resolution
+   (every component's RMS within ``SCATTER_FACTOR`` × the run jitter, :func:`resolution`) only a candidate
+   whose score is significant at ``F_ALPHA`` is refitted: ``missing`` = [] when the base explains the curves
+   within the scatter.
 """
 from __future__ import annotations
 
@@ -33,8 +38,8 @@ from asphalt_dem import replicates
 from ..core import Diagnosis as _RheologyDiagnosis
 from ..ranking import F_ALPHA, Step, decide
 from . import effects as E
-from .fitting import (MAX_ITER, Point, Problem, _finite, estimate_jitter, levenberg_marquardt, load_start,
-                        refresh_jacobian, rescore, scaling_start)
+from .fitting import (MAX_ITER, START_MAX_STEP, START_TOL, Point, Problem, _finite, _moments, estimate_jitter,
+                      levenberg_marquardt, load_start, refresh_jacobian, rescore, scaling_start)
 from .protocol import get_test
 from .runner import Runner
 
@@ -42,8 +47,14 @@ from .runner import Runner
 SCATTER_FACTOR = replicates.AT_SCATTER
 #: an accepted effect moves at least one of its parameters this many standard errors from its null
 WALD_Z = 3.0
-#: the refit's start scan: these multiples of the candidate's difference step from its null
-SCAN_STEPS = (1.0, 2.0, 3.0)
+#: the refit's start scan: these multiples of the candidate's difference step from its null (one step to the
+#: other side too: a strong interface, a falling trend)
+SCAN_STEPS = (-1.0, 1.0, 2.0, 3.0)
+#: the signature gate: a refit tested at the condition level must lower the condition-level residual on its
+#: signature's kinds at this significance (a confirmation of the pooled gates, which hold the 0.001 level)
+SIGNATURE_ALPHA = 0.05
+#: moment-matching steps of the base factors at each scan point (the profile scan, :func:`profile_scan`)
+PROFILE_MATCH = 2
 BASE = ("stiffness", "strength")
 
 
@@ -54,6 +65,7 @@ class DemStep(Step):
 
     per_specimen: list = field(default_factory=list)
     discrimination: str = ""
+    resolution: dict = field(default_factory=dict)  # per component: the fit's RMS / the runs' jitter
 
     @property
     def ladder_bic(self):
@@ -73,7 +85,7 @@ class DemStep(Step):
                 "rss": self.fit.rss, "factors": self.fit.model.public(self.fit.theta),
                 "stderr": dict(zip(self.fit.model.names, map(float, pub))),
                 "candidates": self.candidates, "skipped": self.skipped, "accepted": self.accepted,
-                "tie": self.tie, "discrimination": self.discrimination, "rejected": self.rejected, "iterations": self.fit.iterations,
+                "tie": self.tie, "discrimination": self.discrimination, "resolution": self.resolution, "rejected": self.rejected, "iterations": self.fit.iterations,
                 "wall_s": round(self.wall_s, 3)}
 
 
@@ -141,6 +153,30 @@ def within_scatter(error, noise):
         return False
     return (error["peak_load_pct"] <= SCATTER_FACTOR * noise.peak_load_pct
             and error["curve_pct"] <= SCATTER_FACTOR * noise.curve_pct)
+
+
+def resolution(prob, results):
+    """Per residual component, the current fit's RMS (percent) over the runs' jitter (at least the component's
+    floor): ({component: ratio}, all ≤ ``SCATTER_FACTOR``). Each curve runs on its own specimen, so a right
+    model leaves the runs' resolution plus the lab's specimen-to-specimen load scatter — not the replicate
+    scatter, which holds the specimens' microstructure that the DEM reproduces specimen by specimen (measured
+    on the hidden-effect matrix: on the 2 % null set the base's RMS is at the jitter in every component, on the
+    3 % one 1.7 × in peak load — the lab's scatter adds to the load components; with an effect missing the
+    peak-load RMS is 2.4-3.5 × the jitter while the contract measures sit at the replicate scatter). It only
+    decides whether the shortcut applies; the gates decide what is named. Without a jitter probe: ({}, True)."""
+    from .protocol import MIN_SCALE
+
+    jit = prob.noise.jitter or {}
+    if not jit:
+        return {}, True
+    comp = {c: [] for c in prob.test.components}
+    for ms, r in zip(prob.ds.specimens, results):
+        parts = prob.test.residual_parts(ms, r)
+        for c in comp:
+            comp[c].extend(parts[c].tolist())
+    ratio = {c: float(np.sqrt(np.mean(np.square(v)))) / max(jit.get(c, 0.0), MIN_SCALE[c])
+             for c, v in comp.items() if v}
+    return ratio, all(x <= SCATTER_FACTOR for x in ratio.values())
 
 
 def _step(prob, fit, t0):
@@ -296,7 +332,11 @@ def condition_level(prob, rows, r0, J0, cols, kinds):
     kind-level residual after the current model's own columns and RSS_new after those plus the effect's,
     F = (RSS_cur − RSS_new) / k on (k, S − G). Returns a dict (with ``a``, ``X``, ``w`` for the refit's
     check), or None when the test does not apply (no named kinds, or fewer than 2 replicate degrees of freedom)."""
-    kinds = [q for q in kinds if q in prob.test.components]
+    spec, comp = rows
+    S_all = len(prob.ds.specimens)
+    # a kind the data do not hold on every specimen (sparse curves: no pre-peak points) is left out
+    kinds = [q for q in kinds if q in prob.test.components
+             and all(np.any((spec == s) & (comp == q)) for s in range(S_all))]
     groups = list(prob.ds.groups().values())
     S, G = len(prob.ds.specimens), len(groups)
     dfw = S - G
@@ -363,6 +403,57 @@ def refit_condition_level(prob, rows, cl, r_new, dk):
             "delta_bic": float(n * math.log(max(rss_new, 1e-300) / max(rss_cur, 1e-300)) + dk * math.log(n)),
             "scatter_pct": {q: float(prob.scales[q] / w[i * cl["n_specimens"]]) for i, q in enumerate(cl["kinds"])}}
 
+def profile_scan(prob, model, thetas, desc="scan", n_match=PROFILE_MATCH):
+    """The candidate's scan points, each with the base factors re-matched: ([Point] as scanned, [Point]
+    profiled). An effect that moves the mean peak load or the pre-peak slope (a weaker interface lowers every RAP
+    specimen's peak) is confounded with ``stiffness`` and ``strength``, which the current fit set without it: at
+    the current fit's base factors a scan point pays for the mean shift it adds and looks worse than the null
+    even at the planted value. At each scan point the two moments the calibration's start matches (mean ln peak
+    ratio, mean ln pre-peak slope ratio: :func:`~diagnose.dem.fitting.scaling_start`) are matched again by
+    ``n_match`` secant steps on (ln stiffness, ln strength) — a profile of the fit along the candidate's own
+    parameters, all scan points in one batch per step; the best point of each (lowest RSS) is returned."""
+    pts = prob.evaluate(model, thetas, desc=f"{desc}: scan") if thetas else []
+    names = model.names
+    if not pts or "stiffness" not in names or "strength" not in names:
+        return pts, list(pts)
+    js, jt = names.index("stiffness"), names.index("strength")
+    lo, hi = model.bounds()
+    best, cur, mom, B = list(pts), list(pts), [None] * len(pts), [None] * len(pts)
+    for i, p in enumerate(pts):
+        if p.ok:
+            mom[i], which = _moments(prob, p)
+            B[i] = np.array([[0.0, 1.0], [1.0, 0.0]]) if which == "slope" else np.array([[0.0, 1.0], [-1.0, 1.0]])
+    for it in range(n_match):
+        idx, new = [], []
+        for i, p in enumerate(cur):
+            if mom[i] is None or np.max(np.abs(mom[i])) < START_TOL:
+                continue
+            try:
+                d = np.linalg.solve(B[i], -mom[i])
+            except np.linalg.LinAlgError:
+                continue
+            d *= min(1.0, START_MAX_STEP / max(np.max(np.abs(d)), 1e-300))
+            t = p.theta.copy()
+            t[js] += d[0]
+            t[jt] += d[1]
+            idx.append(i)
+            new.append(np.clip(t, lo, hi))
+        if not new:
+            break
+        for i, t, q in zip(idx, new, prob.evaluate(model, new, desc=f"{desc}: profile {it + 1}")):
+            if not q.ok:
+                mom[i] = None
+                continue
+            mn = _moments(prob, q)[0]
+            dth = np.array([t[js] - cur[i].theta[js], t[jt] - cur[i].theta[jt]])
+            if float(dth @ dth) > 0:
+                B[i] = B[i] + np.outer(mn - mom[i] - B[i] @ dth, dth) / float(dth @ dth)
+            cur[i], mom[i] = q, mn
+            if q.rss < best[i].rss:
+                best[i] = q
+    return pts, best
+
+
 def _gn_rss(J, r):
     """RSS after the (unconstrained) Gauss–Newton step of the linearisation."""
     delta = np.linalg.lstsq(J, -r, rcond=None)[0]
@@ -386,6 +477,10 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
         if not toks:
             break
         at_scatter = within_scatter(step.error, prob.noise)
+        res_ratio, at_res = resolution(prob, fit.point.results)
+        step.resolution = res_ratio
+        # the shortcut "at the scatter" holds only where the fit is also at the runs' own resolution
+        at_scatter = at_scatter and at_res
         sc = _score(prob, fit, toks, log=log)
         # a candidate tested on its signature's kinds is ranked by that test, the others by the pooled BIC
         order = sorted(sc, key=lambda t: (sc[t]["p"] if sc[t]["cl"] is not None else 1.0, sc[t]["dbic"]))
@@ -408,7 +503,9 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                 step.rejected = {"effect": order[0] if order else None,
                                  "reason": (f"the error is at the replicate scatter (peak load "
                                             f"{step.error['peak_load_pct']:.2f} % vs {prob.noise.peak_load_pct:.2f} %, "
-                                            f"curve {step.error['curve_pct']:.2f} % vs {prob.noise.curve_pct:.2f} %) "
+                                            f"curve {step.error['curve_pct']:.2f} % vs {prob.noise.curve_pct:.2f} %"
+                                            f"; every residual component within {SCATTER_FACTOR:g} × the runs' "
+                                            f"jitter) "
                                             f"and no candidate's score is significant (best p = "
                                             f"{sc[order[0]]['p']:.2g} ≥ {F_ALPHA:g})" if order else "no candidates")}
                 step.wall_s += time.perf_counter() - t0
@@ -421,7 +518,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             m2 = info["model"]
             p0 = Point(info["theta"], fit.point.r, fit.point.results, [])
             th0, J0 = info["theta"], info["J"]
-            # a scan along the candidate's own parameters, in its difference steps from the null (1, 2, 3 steps;
+            # a scan along the candidate's own parameters, in its difference steps from the null (SCAN_STEPS,
             # the current fit's parameters held): an effect with a kink (a weakening interface takes over as the
             # limiting bond) or one seen on a single kind is not found by the pooled Gauss-Newton step from the
             # null; the refit starts from the best point (with a fresh finite-difference Jacobian there)
@@ -431,11 +528,15 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                 th = info["theta"].copy()
                 for j in range(fit.k, len(m2.params)):
                     th[j] += mult * m2.params[j].step
-                scan.append(np.clip(th, lo, hi))
-            pts = prob.evaluate(m2, scan, desc=f"refit +{t}: scan")
-            cand[t]["scan"] = [{"factors": m2.public(th), "rss": (pt.rss if pt.ok else None)}
-                               for th, pt in zip(scan, pts)]
-            best = min((pt for pt in pts if pt.ok), key=lambda pt: pt.rss, default=None)
+                th = np.clip(th, lo, hi)
+                if np.array_equal(th[fit.k:], info["theta"][fit.k:]) or any(np.array_equal(th, x) for x in scan):
+                    continue  # a step clipped onto the null (a bound there) or onto another scan point
+                scan.append(th)
+            held, prof = profile_scan(prob, m2, scan, desc=f"refit +{t}")
+            cand[t]["scan"] = [{"factors": m2.public(a.theta), "rss": (a.rss if a.ok else None),
+                                "profiled": m2.public(b.theta), "profiled_rss": (b.rss if b.ok else None)}
+                               for a, b in zip(held, prof)]
+            best = min((pt for pt in prof if pt.ok), key=lambda pt: pt.rss, default=None)
             if best is not None and best.rss < p0.rss:
                 p0, th0, J0 = best, best.theta, None
             try:
@@ -460,8 +561,24 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             cand[t].update(cinfo)
             refits.append((t, f2, cinfo))
         step.candidates = list(cand.values())
+        # the signature gate: an effect tested on its signature's kinds at the condition level must explain its
+        # signature there with its refit's own runs — a pooled gain that the condition-level residual on those
+        # kinds does not share is a luckier point of the runs' jitter elsewhere (measured: mortar:rap_pct on
+        # a planted-friction set, pooled BIC -23, its condition-level residual 24 -> 40, p = 1)
+        off = [x for x in refits if "condition_level_refit" in x[2]
+               and not x[2]["condition_level_refit"]["p"] < SIGNATURE_ALPHA]
+        for t, _, ci in off:
+            cl = ci["condition_level_refit"]
+            cand[t]["rejected"] = ci["rejected"] = (
+                f"its refit does not explain its signature ({', '.join(sc[t]['cl']['kinds'])}) across the "
+                f"conditions: condition-level F = {cl['F']:.3g}, p = {cl['p']:.2g} ≥ {SIGNATURE_ALPHA:g} "
+                f"(residual {cl['rss_cur']:.3g} -> {cl['rss_new']:.3g})")
+        gated = refits
+        refits = [x for x in refits if x not in off]
         if not refits:
-            if order:
+            if gated:
+                step.rejected = {"effect": gated[0][0], "reason": gated[0][2]["rejected"]}
+            elif order:
                 step.rejected = {"effect": order[0], "reason": (
                     "no candidate's predicted BIC falls, so none was refitted" if not tofit else
                     "no candidate could be refitted")}

@@ -62,8 +62,20 @@ def verdict(d):
     if not d.missing:
         rej = s0.rejected
         why = f" ({rej['effect']}: {rej['reason']})" if rej and rej.get("effect") else ""
-        parts.append(f"No effect of the library earns its parameters{why}: the calibrated base explains these "
-                     "curves as far as they can show.")
+        res = getattr(s0, "resolution", None) or {}
+        over = {c: v for c, v in res.items() if v > 1.3}
+        if over:
+            # the base misses by more than the runs' resolution, yet no effect explains it with its own runs
+            parts.append(f"No effect of the library earns its parameters{why}. The base's residual is above the runs' "
+                         "own resolution (" + ", ".join(f"{c.replace('_', ' ')} {v:.1f}× the run jitter"
+                                                      for c, v in over.items())
+                         + "): that is the lab's own specimen-to-specimen scatter (which the jitter does not hold) "
+                         "or an effect that no effect of the library pins against the runs' jitter with these "
+                         "specimens and conditions (larger specimens, more replicates or conditions that move the "
+                         "effect would tell).")
+        else:
+            parts.append(f"No effect of the library earns its parameters{why}: the calibrated base explains these "
+                         "curves as far as they can show.")
     else:
         for i, tok in enumerate(d.missing):
             st = d.steps[i + 1]
@@ -88,9 +100,11 @@ def verdict(d):
                 parts.append(f"On the same residual kind(s) the rivals explain less of the pattern across the "
                              f"conditions: " + ", ".join(f"{x['effect']} p = {x['condition_level']['p']:.2g}"
                                                          for x in rivals)
-                             + (f" ({tok} acts only where its phase is: e.g. a 0 % RAP condition is untouched, where "
-                                "a condition trend exp(c·x) moves every condition)" if tok.startswith("interface:")
-                                else "") + ".")
+                             + ((f" ({tok} acts only where its phase is: e.g. a 0 % RAP condition is untouched, where "
+                                 "a condition trend exp(c·x) moves every condition)" if tok == "interface:rap" else
+                                 f" ({tok} acts only on the bonds of its phase, which the conditions hold in different "
+                                 "amounts, where a condition trend exp(c·x) moves every condition)")
+                                if tok.startswith("interface:") else "") + ".")
         rej = sN.rejected
         extra = f" (closest: {rej['effect']} — {rej['reason']})" if rej and rej.get("effect") else ""
         parts.append(f"After that no further effect earns its parameters{extra}; the final model is {sN.model}.")
