@@ -63,7 +63,7 @@ def verdict(d):
         rej = s0.rejected
         why = f" ({rej['effect']}: {rej['reason']})" if rej and rej.get("effect") else ""
         res = getattr(s0, "resolution", None) or {}
-        over = {c: v for c, v in res.items() if v > 1.3}
+        over = {c: v for c, v in res.items() if v > AT_SCATTER}
         if over:
             # the base misses by more than the runs' resolution, yet no effect explains it with its own runs
             parts.append(f"No effect of the library earns its parameters{why}. The base's residual is above the runs' "
