@@ -73,6 +73,8 @@ class Problem:
         self.scales = self.noise.scales
         self.settings = [self.test.settings(ms) for ms in dataset.specimens]
         self.log = log
+        #: every Point evaluated on this problem, as (model string, Point): the response-surface fit reads them
+        self.archive = []
 
     def model(self, tokens):
         return Model(tokens, self.ds)
@@ -103,6 +105,7 @@ class Problem:
                 continue
             r = np.concatenate([self.test.residuals(ms, x, self.scales) for ms, x in zip(self.ds.specimens, rs)])
             out.append(Point(np.array(th, float), r, rs, []))
+        self.archive.extend((model.string, p) for p in out if p.ok)
         return out
 
     def errors(self, results):
@@ -186,6 +189,7 @@ class Fit:
     message: str = ""
     point_sizes: list = field(default_factory=list)  # residuals per specimen (clusters of the covariance)
     jitter: np.ndarray | None = None  # the jitter probe's weighted second differences (residual-shaped)
+    surrogate: dict | None = None  # the response-surface fit's covariance parts (:func:`surrogate_fit`)
 
     @property
     def theta(self):
@@ -212,7 +216,11 @@ class Fit:
         """(covariance, s²): the larger of the classical s²(JᵀJ)⁻¹ and the specimen-clustered sandwich
         (JᵀJ)⁻¹ Σ_s J_sᵀ r_s r_sᵀ J_s (JᵀJ)⁻¹ · G/(G−1): the points of one specimen share its
         specimen-to-specimen deviation, so they are not independent, and the independent-residual
-        formula would understate the uncertainty by about √(points per specimen)."""
+        formula would understate the uncertainty by about √(points per specimen).
+
+        A :func:`surrogate_fit` carries its own covariance (``surrogate["cov"]``, see there): returned as is."""
+        if self.surrogate is not None:
+            return np.array(self.surrogate["cov"], float), float(self.surrogate["s2"])
         J = self.J
         dof = max(self.n - self.k, 1)
         s2 = self.rss / dof
@@ -574,6 +582,260 @@ def refresh_jacobian(problem, fit, desc="Jacobian"):
     return fit
 
 
+# ------------------------------------------------------------------------------------ response-surface fit
+#: runs within this distance of the centre (fitted units, max norm) enter the local linear response surface
+SURROGATE_RADIUS = 0.2
+#: step of the design runs that complete the surface's support (fitted units: the jitter probe's step)
+DESIGN_STEP = 0.1
+#: the fit ends when the surface's Gauss-Newton step is below this fraction of every standard error
+STEP_TOL_SD = 0.5
+#: most steps of the response-surface fit (one run per specimen each, plus design runs where needed)
+SURROGATE_ITER = 5
+
+
+def _spread_ok(T, p, step):
+    if len(T) < p + 3:
+        return False
+    A = np.array(T)
+    Tc = A - A.mean(axis=0)
+    return bool(np.linalg.eigvalsh(Tc.T @ Tc / len(T))[0] >= (0.5 * step) ** 2)
+
+
+def _design_topup(thetas, c, lo, hi, step, first=()):
+    """θs to add around ``c`` so that the runs there determine a plane: at least p + 3 runs (two degrees of
+    freedom for the runs' jitter beyond the plane's p + 1 coefficients) whose spread (RMS about their mean) is
+    at least step/2 in every direction. ``first``: candidates taken first, in order, while the design is short
+    (the forward-difference points of the start, which Levenberg–Marquardt from the same start runs too: one
+    run cache serves both); then each added run goes ±step along the least-covered direction."""
+    p = len(c)
+    T = [np.asarray(t, float) for t in thetas]
+    add, sign = [], 1.0
+    for t in first:
+        if _spread_ok(T, p, step):
+            break
+        t = np.clip(np.asarray(t, float), lo, hi)
+        if all(np.max(np.abs(t - u)) > 1e-9 for u in T):
+            add.append(t)
+            T.append(t)
+    for _ in range(2 * p + 4):
+        if len(T) >= 2:
+            A = np.array(T)
+            Tc = A - A.mean(axis=0)
+            w, V = np.linalg.eigh(Tc.T @ Tc / len(T))
+            if len(T) >= p + 3 and w[0] >= (0.5 * step) ** 2:
+                break
+            v = V[:, 0]
+        elif len(T) >= p + 3:
+            break
+        else:
+            v = np.eye(p)[len(T) % p]
+        for sg in (sign, -sign):
+            t = np.clip(c + sg * step * v, lo, hi)
+            if all(np.max(np.abs(t - u)) > 1e-9 for u in T):
+                break
+        else:
+            break
+        sign = -sign
+        add.append(t)
+        T.append(t)
+    return add
+
+
+def _surface(pts, c):
+    """The local linear response surface r(θ) ≈ a + J (θ − c) through the runs ``pts`` by least squares, per
+    residual: (a, J, run residuals U (K × N), (XᵀX)⁻¹, degrees of freedom K − p − 1)."""
+    R = np.stack([q.r for q in pts])
+    T = np.stack([q.theta for q in pts]) - c
+    K, p = T.shape
+    X = np.column_stack([np.ones(K), T])
+    XtXi = np.linalg.pinv(X.T @ X)
+    coef = XtXi @ (X.T @ R)
+    return coef[0], coef[1:].T, R - X @ coef, XtXi, K - p - 1
+
+
+def _blocks(sizes):
+    a = 0
+    for n in sizes:
+        yield slice(a, a + n)
+        a += n
+
+
+#: the noise correction of JᵀJ keeps at least this fraction of it in every direction (a direction where the
+#: runs' jitter makes up more of JᵀJ is reported as at most √(1/MIN_INFO) times the uncorrected uncertainty
+#: and flagged ``weakly_identified``)
+MIN_INFO = 0.1
+
+
+def _corrected_bread(J, U, XtXi, dof):
+    """(JᵀJ − C)⁻¹, C = (Σ over runs and residuals of u²)/(K − p − 1) · (T_cᵀT_c)⁻¹: the surface's slopes carry
+    the runs' jitter, which adds C to JᵀJ on average (errors in variables), so (JᵀJ)⁻¹ alone makes the factors
+    look better determined than they are and pulls the step toward the centre. Returns (bread, info kept per
+    direction: the eigenvalues 1 − μ of I − B^-½ C B^-½, clipped at MIN_INFO)."""
+    B = J.T @ J
+    C = (float(np.sum(U * U)) / max(dof, 1)) * XtXi[1:, 1:]
+    w, V = np.linalg.eigh(B)
+    w = np.maximum(w, 1e-300)
+    Bmh = V @ np.diag(w ** -0.5) @ V.T
+    mu, Q = np.linalg.eigh(Bmh @ C @ Bmh)
+    keep = np.clip(1.0 - mu, MIN_INFO, 1.0)
+    bread = Bmh @ Q @ np.diag(1.0 / keep) @ Q.T @ Bmh
+    return bread, keep
+
+
+#: a direction keeping less than this fraction of JᵀJ after the noise correction gets design runs further out
+KEEP_TARGET = 0.5
+#: … at ± this distance (fitted units, max norm; within SURROGATE_RADIUS), at most WIDEN_ROUNDS pairs per step
+WIDE_STEP = 0.2
+WIDEN_ROUNDS = 2
+
+
+def _least_informed(J, U, XtXi, dof, target):
+    """The parameter direction (max norm 1) where the noise-corrected JᵀJ keeps least of itself, if below
+    ``target``; else None."""
+    B = J.T @ J
+    C = (float(np.sum(U * U)) / max(dof, 1)) * XtXi[1:, 1:]
+    w, V = np.linalg.eigh(B)
+    Bmh = V @ np.diag(np.maximum(w, 1e-300) ** -0.5) @ V.T
+    mu, Q = np.linalg.eigh(Bmh @ C @ Bmh)
+    if 1.0 - mu[-1] >= target:
+        return None
+    v = Bmh @ Q[:, -1]
+    return v / max(float(np.max(np.abs(v))), 1e-300)
+
+
+def _surface_cov(a, J, U, XtXi, dof, x, sizes):
+    """The covariance of the surface's estimate at θ = c + x, and its parts (see :func:`surrogate_fit`)."""
+    k = J.shape[1]
+    rhat = a + J @ x
+    A, keep = _corrected_bread(J, U, XtXi, dof)
+    G = len(sizes)
+    m_data = np.zeros((k, k))
+    m_jit = np.zeros((k, k))
+    for b in _blocks(sizes):
+        g = J[b].T @ rhat[b]
+        m_data += np.outer(g, g)
+        for u in U:
+            gu = J[b].T @ u[b]
+            m_jit += np.outer(gu, gu)
+    m_data *= G / max(G - 1, 1)
+    m_jit /= max(dof, 1)
+    # the slopes' own noise N projects the data's residual: Var(Nᵀr̂) = Σ_s r̂_sᵀ Σ_s r̂_s · (T_cᵀT_c)⁻¹, with the
+    # jitter covariance Σ_s of specimen s read from the runs' deviations
+    rsr = sum(float(np.sum((U[:, b] @ rhat[b]) ** 2)) for b in _blocks(sizes)) / max(dof, 1)
+    m_slope = rsr * XtXi[1:, 1:]
+    xh = np.concatenate([[1.0], x])
+    h = float(xh @ XtXi @ xh)
+    data = m_data if np.trace(m_data) >= np.trace(m_jit) else m_jit
+    cov = A @ (data + h * m_jit) @ A + A @ m_slope @ A
+    s2 = float(rhat @ rhat) / max(rhat.size - k, 1)
+    return cov, {"A": A, "meat_data": m_data, "meat_jitter": m_jit, "meat_slopes": m_slope, "leverage": h, "s2": s2, "info_kept": keep,
+                 "data_term": "sandwich" if data is m_data else "jitter floor"}
+
+
+def surrogate_fit(problem, model, theta0, *, start=None, max_iter=SURROGATE_ITER, radius=SURROGATE_RADIUS,
+                  step=DESIGN_STEP, log=None, desc="calibrate"):
+    """Fit ``model`` on a local linear response surface through the runs, not through finite differences.
+
+    A bonded-disk run is chaotic in its parameters: a change of 0.1 % in a factor moves a crack path and the
+    peak as much as any larger one (measured: ``bench/calibration_coverage.py``), so each run is the smooth
+    response plus an independent jitter e. A finite-difference Jacobian divides that jitter by its step, and a
+    fit that keeps its best run is the winner of a draw of noisy residuals, whose own residual understates the
+    noise. Here every run already made on the problem within ``radius`` of the centre c (the matched start's,
+    the jitter probe's, earlier steps') is one observation of r(θ) = a + J (θ − c) + e; the plane is fitted per
+    residual by least squares (design runs at ±``step`` are added where the runs do not span every direction,
+    see :func:`_design_topup`); the Gauss–Newton step of the plane, −(JᵀJ)⁻¹Jᵀa, gives the next centre (one
+    run per specimen), until the step is below ``STEP_TOL_SD`` of every standard error.
+
+    Covariance at the estimate θ̂ = c + x, with A = (JᵀJ)⁻¹ and projections per specimen s:
+
+    * the data: the specimen-clustered sandwich A Σ_s J_sᵀ r̂_s r̂_sᵀ J_s A · G/(G−1) of the plane's residual
+      r̂ = a + J x (the points of one specimen share its deviation), but at least the runs' own jitter term
+      below with leverage 1 — a measured curve is matched no closer than the DEM reproduces itself (on
+      engine-made curves the data *are* one jittered run);
+    * the plane: h · A Σ_s Σ_runs J_sᵀ u_s u_sᵀ J_s A / (K − p − 1), u the runs' deviations from the plane
+      (their jitter, specimen-clustered), h = x̂ᵀ(XᵀX)⁻¹x̂ the leverage of the estimate in the design.
+
+    Returns a :class:`Fit` whose ``point`` is the run at θ̂, ``J`` the plane's slopes and ``surrogate`` the
+    covariance and its parts."""
+    lo, hi = model.bounds()
+    c = np.clip(np.asarray(theta0, float), lo, hi)
+    if start is None or not start.ok or np.max(np.abs(start.theta - c)) > 1e-12:
+        start = problem.evaluate(model, [c], desc=f"{desc}: start")[0]
+    if not start.ok:
+        raise InputError(f"the start point of {model.string} is refused on specimen(s) "
+                         f"{', '.join(f'{s} ({w})' for s, w in start.refused)}", field="--params",
+                         fix="start from parameters that run (a softer loading or a stiffer mortar)")
+    cur = rescore(problem, start)
+    refused = []
+
+    def near(c):
+        seen = {}
+        for m, q in problem.archive:
+            if m == model.string and q.ok and np.max(np.abs(q.theta - c)) <= radius + 1e-12:
+                seen.setdefault(tuple(np.round(q.theta, 12)), q)  # one observation per θ (a cached rerun is the same run)
+        return [rescore(problem, q) for q in seen.values()]
+
+    sizes = [len(problem.test.residuals(ms, r, problem.scales)) for ms, r in zip(problem.ds.specimens, cur.results)]
+    hist = [{"iteration": 0, "rss": cur.rss, "theta": model.public(cur.theta)}]
+    converged, msg, it, design_runs = False, f"max_iter = {max_iter} reached", 0, 0
+    for it in range(1, max_iter + 1):
+        pts = near(c)
+        add = _design_topup([q.theta for q in pts], c, lo, hi, step,
+                            first=_fd_thetas(model, c)[0] if it == 1 else ())
+        if add:
+            got = problem.evaluate(model, add, desc=f"{desc}: design {it}")
+            design_runs += len(add)
+            refused += [{"theta": model.public(q.theta), "refused": q.refused} for q in got if not q.ok]
+            pts = near(c)
+        a, J, U, XtXi, dof = _surface(pts, c)
+        for _ in range(WIDEN_ROUNDS):
+            # a direction whose slope the runs' jitter blurs (JᵀJ mostly noise there): two runs further out along it
+            v = _least_informed(J, U, XtXi, dof, KEEP_TARGET)
+            if v is None:
+                break
+            wide = [np.clip(c + sg * WIDE_STEP * v, lo, hi) for sg in (1.0, -1.0)]
+            got = problem.evaluate(model, wide, desc=f"{desc}: design {it}")
+            design_runs += len(wide)
+            refused += [{"theta": model.public(q.theta), "refused": q.refused} for q in got if not q.ok]
+            pts = near(c)
+            a, J, U, XtXi, dof = _surface(pts, c)
+        delta = -_corrected_bread(J, U, XtXi, dof)[0] @ (J.T @ a)
+        m = float(np.max(np.abs(delta)))
+        if m > radius:
+            delta *= radius / m
+        x = np.clip(c + delta, lo, hi) - c
+        cov, _ = _surface_cov(a, J, U, XtXi, dof, x, sizes)
+        sd = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
+        hist[-1].update({"runs_in_surface": len(pts), "step": x.tolist(), "step_sd": (x / sd).tolist()})
+        if np.all(np.abs(x) <= STEP_TOL_SD * sd):
+            converged, msg = True, (f"the response surface's step is below {STEP_TOL_SD:g} standard errors "
+                                    f"({len(pts)} runs in it)")
+            break
+        nxt = problem.evaluate(model, [c + x], desc=f"{desc}: step {it}")[0]
+        if not nxt.ok:
+            refused.append({"theta": model.public(c + x), "refused": nxt.refused})
+            msg = "the surface's step is refused; stopped at the last run that ran"
+            break
+        c, cur = c + x, rescore(problem, nxt)
+        hist.append({"iteration": it, "rss": cur.rss, "theta": model.public(cur.theta)})
+        if log:
+            log(f"{desc}: step {it}: {model.public(cur.theta)}, RSS {cur.rss:.4g} ({len(pts)} runs in the surface)")
+    # the covariance about the reported run (the centre): the surface at it, plus the bias of not taking the
+    # last (small) step
+    pts = near(c)
+    a, J, U, XtXi, dof = _surface(pts, c)
+    delta = -_corrected_bread(J, U, XtXi, dof)[0] @ (J.T @ a)
+    cov, parts = _surface_cov(a, J, U, XtXi, dof, np.zeros_like(c), sizes)
+    cov = cov + np.outer(delta, delta)
+    sur = {"cov": cov.tolist(), "s2": parts["s2"], "runs_in_surface": len(pts), "dof": int(dof),
+           "design_runs": design_runs, "leverage": parts["leverage"], "data_term": parts["data_term"],
+           "remaining_step": delta.tolist(), "radius": radius, "info_kept": parts["info_kept"].tolist(),
+           "weakly_identified": bool(np.any(parts["info_kept"] <= MIN_INFO)),
+           "meat_data": parts["meat_data"].tolist(), "meat_jitter": parts["meat_jitter"].tolist(),
+           "A": parts["A"].tolist()}
+    return Fit(model, cur, J, it, hist, refused, converged, msg, sizes, jitter_vector(problem), sur)
+
+
 @dataclass
 class Calibration:
     problem: Problem
@@ -604,6 +866,22 @@ class Calibration:
                               f"{self.problem.ds.specimens[0].specimen}" if on_first else ""))
         return p
 
+    def uncertainty_json(self):
+        """How the uncertainty was computed: the method, the covariance in fitted units (ln for factors) and,
+        for the response-surface fit, its parts."""
+        f = self.fit
+        cov, _ = f.covariance()
+        out = {"method": "response surface" if f.surrogate is not None else "finite differences",
+               "covariance_fitted_units": {"names": f.model.names, "matrix": np.asarray(cov).tolist()},
+               "meaning": ("stderr: one standard error of each factor (delta method from the log-space "
+                           "covariance); a Gaussian posterior approximation: factor x exp(+-2 SE_ln) holds the "
+                           "truth in ~95 % of fits (docs/diagnose_dem.md, Calibration)")}
+        if f.surrogate is not None:
+            s = f.surrogate
+            out.update({k: s[k] for k in ("runs_in_surface", "dof", "design_runs", "leverage", "data_term",
+                                          "remaining_step", "radius", "info_kept", "weakly_identified")})
+        return out
+
     def to_json(self):
         f = self.fit
         sd, pub_sd, corr, s2 = f.uncertainty()
@@ -616,6 +894,7 @@ class Calibration:
             "stderr_fitted_units": dict(zip(names, map(float, sd))),
             "log_factor": {p.name: p.log_factor for p in f.model.params},
             "correlation": {"names": names, "matrix": corr.tolist()},
+            "uncertainty": self.uncertainty_json(),
             "residual_variance": s2,
             "error": err,
             "noise": self.problem.noise.to_json(),
@@ -649,7 +928,7 @@ def load_start(params=None, preset=None):
 
 def calibrate(curves, specimens_dir=None, *, params=None, preset=None, fit=("stiffness", "strength"), runner=None,
               cache=None, scheduler=None, progress=True, specimens=None, theta0=None, max_iter=MAX_ITER, log=None,
-              dataset=None, itt_options=None, jitter=True):
+              dataset=None, itt_options=None, jitter=True, method="surface"):
     """Fit the named factors (``fit``: effect tokens) to the measured curves; a :class:`Calibration`.
 
     ``curves``: ITT curve CSV path(s) (or ``dataset``: a :class:`~diagnose.dem.protocol.Dataset`);
@@ -672,7 +951,12 @@ def calibrate(curves, specimens_dir=None, *, params=None, preset=None, fit=("sti
         if jitter:
             estimate_jitter(prob, model, p0, log=log)
             p0 = rescore(prob, p0)
-        f = levenberg_marquardt(prob, model, th0, start=p0, max_iter=max_iter, log=log, desc="calibrate")
+        if method == "surface":
+            f = surrogate_fit(prob, model, th0, start=p0, log=log, desc="calibrate")
+        elif method == "lm":
+            f = levenberg_marquardt(prob, model, th0, start=p0, max_iter=max_iter, log=log, desc="calibrate")
+        else:
+            raise ValueError(f"unknown calibration method {method!r} (surface, lm)")
     finally:
         if own:
             runner.close()
