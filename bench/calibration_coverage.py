@@ -32,7 +32,8 @@ _HERE = str(Path(__file__).resolve().parent)
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-CASES = "1.5:0.75,0.6:1.4,0.8:1.2,1.25:0.85,0.7:0.9,1.3:1.25"
+CASES = ("1.5:0.75,0.6:1.4,0.8:1.2,1.25:0.85,0.7:0.9,1.3:1.25,1.6:1.0,1.4:1.3,1.15:0.7,0.9:0.75,0.65:1.1,0.75:1.5,"
+         "1.1:1.45,0.95:1.3,1.45:1.1,0.85:0.95,1.2:1.15,1.05:0.8")
 SUBSET = (("r0-0", 0.0, 100), ("r0-1", 0.0, 101), ("r40-0", 40.0, 140), ("r40-1", 40.0, 141))
 
 
@@ -46,7 +47,8 @@ def _items():
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--cases", default=CASES, help="planted stiffness:strength factors, comma-separated")
-    ap.add_argument("--seeds", default="1,2", help="scatter seeds")
+    ap.add_argument("--seeds", default="1", help="scatter seeds (the jitter of the planted runs, the larger part "
+                    "of the error, is drawn once per planted case: more cases, not more seeds, make independent draws)")
     ap.add_argument("--methods", default="lm,surface")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--cache", default=None, help="run cache folder (default: bench/results/coverage-cache)")

@@ -178,6 +178,10 @@ def run(args):
     e = out["error"]
     print(f"calibrate {cal.fit.model.string}: " + ", ".join(
         f"{k} = {v:.4g} ± {out['stderr'][k]:.2g}" for k, v in out["factors"].items())
+        + "".join(f", correlation {a}/{b} {out['correlation']['matrix'][i][j]:+.2f}"
+                  for i, a in enumerate(out["correlation"]["names"])
+                  for j, b in enumerate(out["correlation"]["names"])
+                  if i < j and isinstance(out["correlation"]["matrix"][i][j], float))
         + f"; peak load error {e['peak_load_pct']:.2f} %, curve {e['curve_pct']:.2f} % "
         f"({out['runs']['runs']} runs, {out['runs']['cache_hits']} from the cache)")
     return 0

@@ -32,7 +32,8 @@ def test_calibration_recovers_planted_factors(null_set, spec_dir, start, runner)
 
     cal = calibrate(null_set, spec_dir, params=start, runner=runner)
     j = cal.to_json()
-    _check_recovery(j, PLANT, start)
+    zs = _check_recovery(j, PLANT, start)
+    print(f"recovery z (SE units): {zs}; factors {j['factors']} +- {j['stderr']}; runs {runner.stats['runs']}")
     # a rerun is free: every run comes from the cache, and the answer is the same
     before = dict(runner.stats)
     again = calibrate(null_set, spec_dir, params=start, runner=runner).to_json()

@@ -37,7 +37,8 @@ def test_calibration_recovers_other_planted_factors(cal2_set, spec_dir, start, r
     from diagnose.dem import calibrate
 
     j = calibrate(cal2_set, spec_dir, params=start, runner=runner).to_json()
-    _check_recovery(j, PLANT2, start)
+    zs = _check_recovery(j, PLANT2, start)
+    print(f"recovery z (SE units): {zs}; factors {j['factors']} +- {j['stderr']}")
 
 
 def test_diagnose_names_planted_interface_rap(rap_set, spec_dir, start, runner, tmp_path):
