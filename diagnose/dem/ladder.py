@@ -32,7 +32,7 @@ from ..core import Diagnosis as _RheologyDiagnosis
 from ..ranking import F_ALPHA, Step, decide
 from . import effects as E
 from .fitting import (MAX_ITER, Point, Problem, _finite, estimate_jitter, levenberg_marquardt, load_start,
-                        refresh_jacobian, rescore, scaling_start)
+                        refresh_jacobian, rescore, scaling_start, surrogate_fit)
 from .protocol import get_test
 from .runner import Runner
 
@@ -559,7 +559,8 @@ def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, d
         th0, p0, _ = scaling_start(prob, model, model.null(), log=log, desc="base")
         estimate_jitter(prob, model, p0, log=log, desc="base")
         p0 = rescore(prob, p0)
-        base = levenberg_marquardt(prob, model, th0, start=p0, max_iter=max_iter, log=log, desc="base")
+        # the calibration's own fit (calibrate's default): the base is the calibrated set, its runs shared by one cache
+        base = surrogate_fit(prob, model, th0, start=p0, log=log, desc="base")
         base = ladder_weights(prob, base)
         steps = run_ladder(prob, base, refit_top=refit_top, max_steps=max_steps, exclude=tuple(exclude),
                            max_iter=max_iter, log=log)
