@@ -23,6 +23,7 @@ machine are noisy: compare rows of one run.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import subprocess
@@ -38,11 +39,11 @@ from dem2d import params as prm  # noqa: E402
 from dem2d.engine import System  # noqa: E402
 from dem2d.fixture import make_disc_specimen  # noqa: E402
 from asphalt_dem.specimen_io import Specimen  # noqa: E402
+from _gitref import reference_package  # noqa: E402  (bench/ is on the path: the script's folder)
 
 #: the commit whose dem2d engine is the reference: main before the shared rheology.discrete rows were merged
 #: (five numbers per law, the hard core and softening included; 1604565, before the hard core, ran at 0.99x it)
 REF_COMMIT = "40fd67257b4e23c8846cdaffa0f93e476d2f77a9"
-REPO = Path(__file__).resolve().parents[1]
 
 
 def slab(n_side, disk_mm=0.5):
@@ -62,30 +63,11 @@ def burgers_params():
 
 
 def load_reference(commit=REF_COMMIT):
-    """The dem2d engine of ``commit`` as the package ``_ref_dem2d`` (engine, kernels, params, contacts),
-    extracted once from git into the temp folder (its numba cache stays there); None where git or the
-    commit is missing. It shares asphalt_dem (errors, jit) with the current tree."""
-    import importlib
-    import tempfile
-
-    root = Path(tempfile.gettempdir()) / f"asphalt_dem_ref2d_{commit[:12]}"
-    pkg = root / "_ref_dem2d"
-    if not (pkg / "engine.py").exists():
-        try:
-            names = subprocess.run(["git", "-C", str(REPO), "ls-tree", "--name-only", commit, "dem2d/contacts/"],
-                                   capture_output=True, text=True, check=True).stdout.split()
-            (pkg / "contacts").mkdir(parents=True, exist_ok=True)
-            for path in ["dem2d/engine.py", "dem2d/kernels.py", "dem2d/params.py"] + \
-                    [n for n in names if n.endswith(".py")]:
-                text = subprocess.run(["git", "-C", str(REPO), "show", f"{commit}:{path}"], capture_output=True,
-                                      text=True, check=True).stdout
-                (pkg / path.replace("dem2d/", "", 1)).write_text(text)
-            (pkg / "__init__.py").write_text(f'"""dem2d engine at {commit} (bench reference)."""\n')
-        except (OSError, subprocess.CalledProcessError):
-            return None
-    if str(root) not in sys.path:
-        sys.path.insert(0, str(root))
-    return importlib.import_module("_ref_dem2d.engine")
+    """The dem2d engine of ``commit`` as the package ``_ref_dem2d_<commit>`` (engine, kernels, params,
+    contacts; bench/_gitref.py); None where git or the commit is missing."""
+    pkg = reference_package(commit, "dem2d", ("engine.py", "kernels.py", "params.py", "contacts/"),
+                            f"_ref_dem2d_{commit[:12]}")
+    return None if pkg is None else importlib.import_module(f"{pkg.__name__}.engine")
 
 
 def _timed(fn):

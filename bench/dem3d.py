@@ -17,6 +17,7 @@ wall_s, contact_updates_per_s, particle_steps_per_s, threads, ...}], ...}.
 from __future__ import annotations
 
 import argparse
+import importlib
 import ctypes
 import os
 import sys
@@ -31,6 +32,7 @@ from asphalt_dem.fileio import write_json  # noqa: E402
 from dem3d.contacts import get_law  # noqa: E402
 from dem3d.engine import Model3D, find_pairs  # noqa: E402
 from dem3d.specimen import sc_prism  # noqa: E402
+from _gitref import reference_package  # noqa: E402  (bench/ is on the path: the script's folder)
 
 P = {"Km": 2.0e4, "Cm": 4.0e4, "Kk": 1.0e3, "Ck": 5.0e3}
 LAW_PARAMS = {
@@ -57,41 +59,17 @@ def lattice_model(n_target, threads, law="burgers", plates=True):
 REF_COMMIT = "12b76cbf696a9d6ddefaadee41d7b3c7b58b3b0e"
 #: the kernel before the blocked, vectorised contact pass (state rows per component; main at 1604565)
 PREV_COMMIT = "16045657d56760d5ad2bb2c7a66a6953ebd6da54"
-REPO = Path(__file__).resolve().parents[1]
 #: the engine's files a reference needs (those that exist at its commit), besides dem3d/contacts/
 ENGINE_FILES = ("engine.py", "kernels.py", "drivers.py", "walls.py", "clumps.py")
 
 
 def load_reference(commit=REF_COMMIT):
-    """The engine of ``commit`` as the package ``_ref_dem3d_<commit>`` (engine and the modules it
-    imports, contacts), extracted once from git into the temp folder (its numba cache stays there);
-    None where git or the commit is missing."""
-    import importlib
-    import subprocess
-    import tempfile
-
-    name = f"_ref_dem3d_{commit[:12]}"
-    root = Path(tempfile.gettempdir()) / f"asphalt_dem_ref3d_{commit[:12]}"
-    pkg = root / name
-    if not (pkg / "engine.py").exists():
-        try:
-            def ls(folder):
-                return subprocess.run(["git", "-C", str(REPO), "ls-tree", "--name-only", commit, folder],
-                                      capture_output=True, text=True, check=True).stdout.split()
-
-            names = [n for n in ls("dem3d/contacts/") if n.endswith(".py")]
-            names += [f"dem3d/{f}" for f in ENGINE_FILES if f"dem3d/{f}" in ls("dem3d/")]
-            (pkg / "contacts").mkdir(parents=True, exist_ok=True)
-            for path in names:
-                text = subprocess.run(["git", "-C", str(REPO), "show", f"{commit}:{path}"], capture_output=True,
-                                      text=True, check=True).stdout
-                (pkg / path.replace("dem3d/", "", 1)).write_text(text)
-            (pkg / "__init__.py").write_text(f'"""dem3d engine at {commit} (bench reference)."""\n')
-        except (OSError, subprocess.CalledProcessError):
-            return None
-    if str(root) not in sys.path:
-        sys.path.insert(0, str(root))
-    return importlib.import_module(f"{name}.engine"), importlib.import_module(f"{name}.contacts")
+    """The engine of ``commit`` as the package ``_ref_dem3d_<commit>`` (engine, the modules it imports,
+    contacts; bench/_gitref.py); None where git or the commit is missing."""
+    pkg = reference_package(commit, "dem3d", ENGINE_FILES + ("contacts/",), f"_ref_dem3d_{commit[:12]}")
+    if pkg is None:
+        return None
+    return importlib.import_module(f"{pkg.__name__}.engine"), importlib.import_module(f"{pkg.__name__}.contacts")
 
 
 class RefModel:
