@@ -368,6 +368,29 @@ def _moments(problem, pt):
     return np.array([lp, ld]), "displacement_at_peak"
 
 
+def secant_step(B, m, theta, js, jt, lo, hi):
+    """One secant step on the (stiffness, strength) pair ``theta[[js, jt]]`` towards zero moments ``m``
+    (mean ln peak ratio, pre-peak slope ratio) with the moment Jacobian estimate ``B``, at most
+    ``START_MAX_STEP`` in ln units, clipped to the bounds; None where ``B`` is singular."""
+    try:
+        d = np.linalg.solve(B, -m)
+    except np.linalg.LinAlgError:
+        return None
+    d *= min(1.0, START_MAX_STEP / max(np.max(np.abs(d)), 1e-300))
+    t = np.array(theta, float).copy()
+    t[js] += d[0]
+    t[jt] += d[1]
+    return np.clip(t, lo, hi)
+
+
+def broyden_update(B, theta_old, theta_new, m_old, m_new, js, jt):
+    """Broyden's rank-one update of the moment Jacobian ``B`` from one secant step."""
+    dth = np.array([theta_new[js] - theta_old[js], theta_new[jt] - theta_old[jt]])
+    if float(dth @ dth) > 0:
+        B = B + np.outer(m_new - m_old - B @ dth, dth) / float(dth @ dth)
+    return B
+
+
 def scaling_start(problem, model, theta0, log=None, desc="calibrate"):
     """A start for ``stiffness`` and ``strength``: match the mean log peak load and mean log displacement at
     peak over the specimens, by a secant (Broyden) Newton iteration on those two moments.
@@ -397,22 +420,14 @@ def scaling_start(problem, model, theta0, log=None, desc="calibrate"):
     for it in range(START_ITER):
         if np.max(np.abs(m)) < START_TOL:
             break
-        try:
-            d = np.linalg.solve(B, -m)
-        except np.linalg.LinAlgError:
+        t = secant_step(B, m, cur.theta, js, jt, lo, hi)
+        if t is None:
             break
-        d *= min(1.0, START_MAX_STEP / max(np.max(np.abs(d)), 1e-300))
-        t = cur.theta.copy()
-        t[js] += d[0]
-        t[jt] += d[1]
-        t = np.clip(t, lo, hi)
         pt = problem.evaluate(model, [t], desc=f"{desc}: matched start {it + 1}")[0]
         if not pt.ok:
             break
         mn = _moments(problem, pt)[0]
-        dth = np.array([t[js] - cur.theta[js], t[jt] - cur.theta[jt]])
-        if float(dth @ dth) > 0:
-            B = B + np.outer(mn - m - B @ dth, dth) / float(dth @ dth)
+        B = broyden_update(B, cur.theta, t, m, mn, js, jt)
         trail.append({"theta": model.public(t), "moments": mn.tolist(), "rss": pt.rss})
         if log:
             log(f"{desc}: matched start {it + 1} {model.public(t)}: mean ln peak ratio {mn[0]:+.3f}, "

@@ -38,8 +38,9 @@ from asphalt_dem import replicates
 from ..core import Diagnosis as _RheologyDiagnosis
 from ..ranking import F_ALPHA, Step, decide
 from . import effects as E
-from .fitting import (MAX_ITER, START_MAX_STEP, START_TOL, Point, Problem, _finite, _moments, estimate_jitter,
-                      levenberg_marquardt, load_start, refresh_jacobian, rescore, scaling_start, surrogate_fit)
+from .fitting import (MAX_ITER, START_TOL, Point, Problem, _finite, _moments, broyden_update, estimate_jitter,
+                      levenberg_marquardt, load_start, refresh_jacobian, rescore, scaling_start, secant_step,
+                      surrogate_fit)
 from .protocol import get_test
 from .runner import Runner
 
@@ -428,16 +429,11 @@ def profile_scan(prob, model, thetas, desc="scan", n_match=PROFILE_MATCH):
         for i, p in enumerate(cur):
             if mom[i] is None or np.max(np.abs(mom[i])) < START_TOL:
                 continue
-            try:
-                d = np.linalg.solve(B[i], -mom[i])
-            except np.linalg.LinAlgError:
+            t = secant_step(B[i], mom[i], p.theta, js, jt, lo, hi)
+            if t is None:
                 continue
-            d *= min(1.0, START_MAX_STEP / max(np.max(np.abs(d)), 1e-300))
-            t = p.theta.copy()
-            t[js] += d[0]
-            t[jt] += d[1]
             idx.append(i)
-            new.append(np.clip(t, lo, hi))
+            new.append(t)
         if not new:
             break
         for i, t, q in zip(idx, new, prob.evaluate(model, new, desc=f"{desc}: profile {it + 1}")):
@@ -445,9 +441,7 @@ def profile_scan(prob, model, thetas, desc="scan", n_match=PROFILE_MATCH):
                 mom[i] = None
                 continue
             mn = _moments(prob, q)[0]
-            dth = np.array([t[js] - cur[i].theta[js], t[jt] - cur[i].theta[jt]])
-            if float(dth @ dth) > 0:
-                B[i] = B[i] + np.outer(mn - mom[i] - B[i] @ dth, dth) / float(dth @ dth)
+            B[i] = broyden_update(B[i], cur[i].theta, t, mom[i], mn, js, jt)
             cur[i], mom[i] = q, mn
             if q.rss < best[i].rss:
                 best[i] = q
