@@ -156,6 +156,16 @@ class System:
         return prm.build_table(self.params, self.used, dt, self.thickness, self.r_bond, self.time_scale,
                                self.rap_pct)
 
+    def set_time_scale(self, time_scale):
+        """Load ``time_scale`` times faster than the lab (every viscosity ÷ ``time_scale``, see
+        :func:`dem2d.params.build_table`): the class table is rebuilt at the current time step."""
+        ts = float(time_scale)
+        if not (np.isfinite(ts) and ts > 0):
+            raise InputError(f"time scale {time_scale!r} is not a positive number", field="time_scale",
+                             fix="give a time scale > 0 (1 = the lab's own loading rate)")
+        self.time_scale = ts
+        self.P, self.elems, self.kdt, _ = self._table(self.dt)
+
     def _set_dt(self, dt, safety, check_dt):
         P, elems, kdt, fac = self._table(1.0e-9)
         self.rap_stiffness_factor = fac

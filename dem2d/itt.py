@@ -101,8 +101,7 @@ class IttRun:
             v_sim = self.ref_travel / (steps_to_reference * s.dt)
             time_scale = v_sim / self.rate_lab
         self.time_scale = float(time_scale)
-        s.time_scale = self.time_scale
-        s.P, s.elems, s.kdt, _ = s._table(s.dt)
+        s.set_time_scale(self.time_scale)
         self.v_sim = self.rate_lab * self.time_scale
         self.ctrl = ConstantRate(self.v_sim)
         # start in the steady motion: vertical velocity linear between the plates (no start-up impulse,
