@@ -14,10 +14,25 @@ pixel positions (a centroidal split, deterministic: farthest-point start, Lloyd 
 marker-controlled watershed of the distance transform inside the piece (scikit-image), so the cuts
 run along the distance-transform valleys, i.e. through the notches where the stones meet.
 
+**Convex clusters** (coverage ≥ 93 %): two or more stones meeting along straight contacts with no
+mortar pocket where the contact ends leave a piece with no notch at all, so its outline says
+"single" although it holds several stones (on the ellipse packings at 96 % such pieces held up to
+ten stones). Its *area* still says it: a piece of at least ``T`` typical areas is split into
+``k = round(area / a)`` whatever its outline, with ``T = max(AREA_SPLIT, exp(AREA_SIGMAS · s))``,
+``s`` the robust spread (1.4826 × MAD) of the log areas of the single-looking pieces — a stone that
+large is beyond the size range the single stones show (a broad gradation has a large ``s`` and keeps
+its large stones whole). The same pieces are not samples of one stone: the typical area is the
+median of the single-looking pieces below ``AREA_SPLIT`` × their plain median (one step; iterated,
+the trim collapses onto the small stones of a bimodal sample, measured on the 96 % packings).
+
 The cuts inside a cluster are a guess about where its contacts are; the count is what it gets right
 on the test packings (tests/imaging/test_dense.py). The pieces of such a split carry an
-over-segmentation score of at least ``PRIOR_OVER_SCORE`` (unsure), and the JSON reports how many
-grains came from it.
+over-segmentation score of at least ``PRIOR_OVER_SCORE`` (unsure), every piece an
+under-segmentation score that also grows with its area (:func:`area_under_score`: 0 at 1.5 typical
+areas, 1 at ``T``), and the JSON reports how many grains came from the prior, by notch and by area.
+Limits (bench/imaging.py, docs/imaging.md): from a mask alone at 96 % coverage the count rests on the
+typical area of the 10–20 single pieces a 100-stone image shows; its sampling error is the count's
+(±30 % per seed on 400² ellipse packings).
 """
 from __future__ import annotations
 
@@ -28,6 +43,11 @@ from scipy.spatial import cKDTree
 
 #: a piece that looks merged is split when it holds at least this many typical stone areas
 MIN_RATIO = 2.0
+#: a piece of at least this many typical stone areas is split whatever its outline (a convex cluster)
+#: unless the single stones' spread says a stone that large is plausible (AREA_SIGMAS)
+AREA_SPLIT = 2.5
+#: ... the area threshold is at least exp(AREA_SIGMAS x robust sd of the single stones' log area)
+AREA_SIGMAS = 3.0
 #: the typical area needs at least this many single-looking pieces; fewer: no split
 MIN_SINGLES = 5
 #: over-segmentation score given to every piece of a size-prior split (its cuts are a guess)
@@ -45,6 +65,12 @@ PHOTO_PRIOR_COVERAGE = 0.83
 #: share of the specimen: below it stones are seen alone or in notched pairs and the watershed holds
 #: the count (on make_mosaic at 75 % it would split large single stones: +29 % against +4 %)
 PRIOR_COVERAGE = 0.80
+#: the area rule (split convex clusters on area alone) applies where the stones cover at least this
+#: share: below it a contact nearly always ends in a mortar pocket that notches the outline, the
+#: single-looking pieces include the small stones seen alone (their median 10-15 % below the mean
+#: stone on the ellipse packings at 85 %) and the rule split single large stones (+13 % against +9 %
+#: at 85 %, seed 1 of 10); above it pockets are rare and convex clusters common (bench/imaging.py)
+AREA_RULE_COVERAGE = 0.90
 
 
 def kmeans_points(pts, k, iters=20, max_points=20000):
@@ -71,29 +97,59 @@ def kmeans_points(pts, k, iters=20, max_points=20000):
     return cen
 
 
-def typical_area(area, under, on_frame=None, min_singles=MIN_SINGLES, weighted=False):
+def typical_area(area, under, on_frame=None, min_singles=MIN_SINGLES, weighted=False, exclude_ratio=AREA_SPLIT):
     """Typical stone area (px) from the pieces (index 0 unused) that look single (under-segmentation
-    score below 0.5) and are not cut by the image frame: their median, or with ``weighted`` their
-    area-weighted median (the size with half the single pieces' area in smaller ones: it protects
-    large single stones, but undercounts the ellipse packings at 88-93 % by 8-20 %, so it is not the
-    default). None with fewer than ``min_singles`` such pieces."""
-    a = np.asarray(area, float)[1:]
-    single = np.asarray(under, float)[1:] < 0.5
-    if on_frame is not None:
-        single &= ~np.asarray(on_frame, bool)[1:]
-    if int(single.sum()) < min_singles:
+    score below 0.5), are not cut by the image frame and are below ``exclude_ratio`` × the plain
+    median of those (a convex cluster is not a sample of one stone; None: no exclusion): their
+    median, or with ``weighted`` their area-weighted median (the size with half the single pieces'
+    area in smaller ones: it protects large single stones, but undercounts the ellipse packings at
+    88-93 % by 8-20 %, so it is not the default). None with fewer than ``min_singles`` such pieces."""
+    r = single_sizes(area, under, on_frame, min_singles, exclude_ratio)
+    if r is None:
         return None
-    a = np.sort(a[single])
+    a = np.sort(r[0])
     if not weighted:
         return float(np.median(a))
     c = np.cumsum(a)
     return float(a[np.searchsorted(c, 0.5 * c[-1])])
 
 
-def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_offset=0.0):
+def single_sizes(area, under, on_frame=None, min_singles=MIN_SINGLES, exclude_ratio=AREA_SPLIT):
+    """Areas of the single-looking pieces :func:`typical_area` uses, and the robust spread of their
+    log (1.4826 × median absolute deviation). None with fewer than ``min_singles``."""
+    a = np.asarray(area, float)[1:]
+    single = np.asarray(under, float)[1:] < 0.5
+    if on_frame is not None:
+        single &= ~np.asarray(on_frame, bool)[1:]
+    single &= a > 0
+    if int(single.sum()) < min_singles:
+        return None
+    a = a[single]
+    if exclude_ratio:
+        keep = a < exclude_ratio * np.median(a)
+        if int(keep.sum()) >= min_singles:
+            a = a[keep]
+    la = np.log(a)
+    return a, float(1.4826 * np.median(np.abs(la - np.median(la))))
+
+
+def area_split_ratio(sigma_log):
+    """Area (in typical stone areas) from which a piece is split whatever its outline."""
+    return float(max(AREA_SPLIT, np.exp(AREA_SIGMAS * sigma_log)))
+
+
+def area_under_score(area, a_typ, ratio_split):
+    """Under-segmentation score from a piece's area alone: 0 up to 1.5 typical areas (rounds to one
+    stone), 1 from ``ratio_split`` (split whatever the outline), linear between."""
+    r = np.asarray(area, float) / a_typ
+    return np.clip((r - 1.5) / max(ratio_split - 1.5, 1e-6), 0.0, 1.0)
+
+
+def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_offset=0.0, area_rule=True):
     """Split the pieces of ``g`` (labels 1..n) that look merged (``under`` ≥ 0.5) and hold at least
-    ``min_ratio`` typical stone areas into round(area / typical - k_offset) pieces (module docstring;
-    photos use :data:`PHOTO_K_OFFSET`).
+    ``min_ratio`` typical stone areas, or (``area_rule``) hold at least :func:`area_split_ratio`
+    typical areas whatever their outline, into round(area / typical - k_offset) pieces (module docstring; photos
+    use :data:`PHOTO_K_OFFSET`).
 
     Returns (labels 1..m, m, bool per new label: came from a size-prior split, info dict).
     """
@@ -102,13 +158,27 @@ def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_off
     area = np.bincount(g.ravel(), minlength=n + 1)[:n + 1]
     on_frame = np.zeros(n + 1, bool)
     on_frame[np.unique(np.r_[g[0], g[-1], g[:, 0], g[:, -1]])] = True
-    a_typ = typical_area(area, under, on_frame, weighted=False)
-    info = {"typical_grain_px": a_typ, "n_split_pieces": 0, "n_added_by_size_prior": 0}
+    info = {"typical_grain_px": None, "n_split_pieces": 0, "n_added_by_size_prior": 0, "n_singles": 0,
+            "sigma_log_area": None, "area_split_ratio": None, "n_split_by_area": 0}
     flag = np.zeros(n + 1, bool)
-    if a_typ is None or n == 0:
+    ss = single_sizes(area, under, on_frame) if n else None
+    if ss is None:
+        info["why_not"] = f"fewer than {MIN_SINGLES} single-looking pieces inside the frame: no typical size"
         return g, n, flag, info
-    cand = np.flatnonzero((np.asarray(under)[:n + 1] >= 0.5) & (area >= min_ratio * a_typ))
+    a_typ = float(np.median(ss[0]))
+    t_area = area_split_ratio(ss[1])
+    info.update(typical_grain_px=a_typ, n_singles=int(ss[0].size), sigma_log_area=round(ss[1], 4),
+                area_split_ratio=round(t_area, 4))
+    und = np.asarray(under, float)[:n + 1]
+    ratio = area / a_typ
+    k_all = np.floor(ratio + 0.5 - k_offset).astype(np.int64)
+    by_notch = (und >= 0.5) & (ratio >= min_ratio)
+    by_area = (ratio >= t_area) if area_rule else np.zeros(n + 1, bool)
+    # on area alone (no notch) the piece holds k stones only if it has k typical areas: floor, not round
+    k_all = np.where(by_notch, k_all, np.floor(ratio - k_offset).astype(np.int64))
+    cand = np.flatnonzero((by_notch | by_area) & (k_all >= 2))
     cand = cand[cand > 0]
+    info["n_split_by_area"] = int(np.count_nonzero(by_area[cand] & ~by_notch[cand]))
     if cand.size == 0:
         return g, n, flag, info
     if dist is None:
@@ -120,9 +190,7 @@ def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_off
     for i in cand:
         sl = objs[i - 1]
         reg = g[sl] == i
-        k = int(np.floor(area[i] / a_typ + 0.5 - k_offset))
-        if k < 2:
-            continue
+        k = int(k_all[i])
         yy, xx = np.nonzero(reg)
         pts = np.column_stack([xx, yy]).astype(np.float64)
         cen = kmeans_points(pts, k)

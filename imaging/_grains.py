@@ -162,7 +162,7 @@ def watershed_split(mask, h_px=H_PX, neck_ratio=NECK_RATIO, smooth_px=0.0):
 
 def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=NECK_RATIO,
                     min_area_px=4, frag_px=30, method="auto", concavity=CONCAVITY, return_scores=False,
-                    size_prior="auto"):
+                    size_prior="auto", area_rule="auto"):
     """Separate touching aggregates of a phase label image into grains.
 
     Parameters
@@ -185,6 +185,10 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
     size_prior : ('concavity') split pieces that look merged by size-adaptive markers
         (:func:`imaging._dense.size_prior_split`): True, False, or 'auto' (default: where the stones
         cover at least :data:`imaging._dense.PRIOR_COVERAGE` of the specimen).
+    area_rule : with the size prior, also split pieces of at least
+        :func:`imaging._dense.area_split_ratio` typical areas whatever their outline (convex clusters):
+        True, False or 'auto' (default: where the stones cover at least
+        :data:`imaging._dense.AREA_RULE_COVERAGE`).
 
     Returns
     -------
@@ -192,26 +196,30 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
     grain_phase : int8 (n + 1,), the phase of each grain id (index 0 unused, = 0).
     scores : (with ``return_scores``) dict of arrays (n + 1,).
     """
-    from ._dense import PRIOR_COVERAGE
+    from ._dense import AREA_RULE_COVERAGE, PRIOR_COVERAGE
 
     agg = (labels == 2) | (labels == 3)
     coverage = float(agg.sum()) / max(int((labels > 0).sum()), 1)
     method = choose_method(method, coverage)
     if size_prior == "auto":
         size_prior = coverage >= PRIOR_COVERAGE
+    if area_rule == "auto":
+        area_rule = coverage >= AREA_RULE_COVERAGE
     h = max(h_px, (h_mm / pixel_mm) if (pixel_mm and h_mm) else 0.0)
     grains = np.zeros(labels.shape, np.int32)
     phases = [0]
     over, under, prior = [0.0], [0.0], [False]
     prior_info = {"used": bool(size_prior and method == "concavity"), "n_added_by_size_prior": 0,
-                  "typical_grain_px": {}}
+                  "typical_grain_px": {}, "area_rule": bool(area_rule and size_prior and method == "concavity"),
+                  "n_split_by_area": 0, "area_split_ratio": {}, "n_singles": {}}
     nxt = 0
     for ph in (2, 3):
         m = labels == ph
         if not m.any():
             continue
         if method == "concavity":
-            g, sc = split_mask(m, concavity=concavity, h_interior_px=h, frag_px=frag_px, size_prior=size_prior)
+            g, sc = split_mask(m, concavity=concavity, h_interior_px=h, frag_px=frag_px, size_prior=size_prior,
+                               area_rule=area_rule)
         else:
             g = watershed_split(m, h, neck_ratio)
             sc = None
@@ -224,6 +232,11 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
         if sc and "size_prior" in sc:
             prior_info["n_added_by_size_prior"] += sc["size_prior"]["n_added_by_size_prior"]
             prior_info["typical_grain_px"][str(ph)] = sc["size_prior"]["typical_grain_px"]
+            prior_info["n_split_by_area"] += sc["size_prior"].get("n_split_by_area", 0)
+            prior_info["area_split_ratio"][str(ph)] = sc["size_prior"].get("area_split_ratio")
+            prior_info["n_singles"][str(ph)] = sc["size_prior"].get("n_singles", 0)
+            if "why_not" in sc["size_prior"]:
+                prior_info.setdefault("why_not", {})[str(ph)] = sc["size_prior"]["why_not"]
         if min_area_px > 1:
             area = np.bincount(g.ravel(), minlength=n + 1)
             keep = area >= min_area_px
@@ -387,7 +400,8 @@ def _pairs(g):
 
 
 def split_by_tone(mask, image, *, h_px=H_PX, neck_ratio=NECK_RATIO, tone_z=5.0, frag_px=30, h_min_px=0.5,
-                  rule="concavity", concavity=CONCAVITY, scores=None, size_prior=False):
+                  rule="concavity", concavity=CONCAVITY, scores=None, size_prior=False,
+                  area_rule=False):
     """Split touching stones with the distance transform *and* their tones.
 
     The mask is first split at every saddle of the distance transform with a dynamic of at least
@@ -480,11 +494,11 @@ def split_by_tone(mask, image, *, h_px=H_PX, neck_ratio=NECK_RATIO, tone_z=5.0, 
         scores["over_seg"] = over
         scores["under_seg"] = under_seg_scores(g3, m3, mask, rho)
         if rule == "concavity" and size_prior:
-            g3, m3, sc = _apply_size_prior(g3, m3, mask, scores, rho, dist, PHOTO_K_OFFSET)
+            g3, m3, sc = _apply_size_prior(g3, m3, mask, scores, rho, dist, PHOTO_K_OFFSET, area_rule)
             scores.update(sc)
     elif rule == "concavity" and size_prior:
         sc = {"over_seg": np.zeros(m3 + 1), "under_seg": under_seg_scores(g3, m3, mask, rho)}
-        g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist, PHOTO_K_OFFSET)
+        g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist, PHOTO_K_OFFSET, area_rule)
     return g3
 
 
@@ -687,7 +701,7 @@ def _union_labels(g, n, pa, pb, merge):
 
 
 def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_PX, frag_px=30, rho=None,
-               size_prior=True):
+               size_prior=True, area_rule=False):
     """Split a binary aggregate mask into grains, also where they are packed densely.
 
     1. **Markers**: the regional maxima of the distance transform with a dynamic of at least ``h_px``
@@ -701,7 +715,8 @@ def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_P
        ``h_interior_px``.
     3. Pieces under ``frag_px`` pixels join the neighbour they touch most.
     4. ``size_prior``: pieces that still look merged and hold at least two typical stone areas are
-       split by size-adaptive markers (:func:`imaging._dense.size_prior_split`).
+       split by size-adaptive markers (:func:`imaging._dense.size_prior_split`); with ``area_rule``
+       also pieces of at least :func:`imaging._dense.area_split_ratio` typical areas that look single.
 
     Returns (labels int32 1..m, scores dict of per-grain arrays ``over_seg`` and ``under_seg`` in 0..1
     (index 0 unused): ``over_seg`` is high when a kept boundary of the grain was nearly merged (its
@@ -738,25 +753,32 @@ def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_P
     under = under_seg_scores(g3, m3, mask, rho)
     sc = {"over_seg": over, "under_seg": under, "rho_px": rho}
     if size_prior:
-        g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist)
+        g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist, 0.0, area_rule)
     return g3, sc
 
 
-def _apply_size_prior(g, m, mask, sc, rho, dist, k_offset=0.0):
+def _apply_size_prior(g, m, mask, sc, rho, dist, k_offset=0.0, area_rule=False):
     """:func:`imaging._dense.size_prior_split` on a concavity split, with its scores carried over."""
-    from ._dense import PRIOR_OVER_SCORE, size_prior_split
+    from ._dense import PRIOR_OVER_SCORE, area_under_score, size_prior_split
 
-    g2, m2, flag, info = size_prior_split(g, m, mask, sc["under_seg"], dist=dist, k_offset=k_offset)
+    g2, m2, flag, info = size_prior_split(g, m, mask, sc["under_seg"], dist=dist, k_offset=k_offset,
+                                          area_rule=area_rule)
     sc = dict(sc, size_prior=info)
     if m2 == m:
         sc["size_prior_split"] = np.zeros(m + 1, bool)
-        return g, m, sc
-    over = np.zeros(m2 + 1)
-    over[:m + 1] = sc["over_seg"]
-    over[flag] = np.maximum(over[flag], PRIOR_OVER_SCORE)
-    sc["over_seg"] = over
-    sc["under_seg"] = under_seg_scores(g2, m2, mask, rho)
-    sc["size_prior_split"] = flag
+        g2 = g
+    else:
+        over = np.zeros(m2 + 1)
+        over[:m + 1] = sc["over_seg"]
+        over[flag] = np.maximum(over[flag], PRIOR_OVER_SCORE)
+        sc["over_seg"] = over
+        sc["under_seg"] = under_seg_scores(g2, m2, mask, rho)
+        sc["size_prior_split"] = flag
+    if info.get("typical_grain_px"):  # a piece much larger than a typical stone may hold several
+        area = np.bincount(g2.ravel(), minlength=m2 + 1)[:m2 + 1]
+        au = area_under_score(area, info["typical_grain_px"], info["area_split_ratio"])
+        au[0] = 0.0
+        sc["under_seg"] = np.maximum(sc["under_seg"], au)
     return g2, m2, sc
 
 

@@ -496,11 +496,12 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
     scores = {}
     from ._grains import choose_method
 
-    from ._dense import PHOTO_PRIOR_COVERAGE
+    from ._dense import AREA_RULE_COVERAGE, PHOTO_PRIOR_COVERAGE
 
     cover = float(np.count_nonzero(stone)) / max(int(np.count_nonzero(mask)), 1)
     sep = choose_method(p.separation, cover)
     prior = sep == "concavity" and (cover >= PHOTO_PRIOR_COVERAGE if p.size_prior == "auto" else bool(p.size_prior))
+    area_rule = prior and cover >= AREA_RULE_COVERAGE
     info["separation"] = sep
     if p.tone_split and image.ndim == 3:
         # colour flattened by the same lighting field; touching stones of different tone are split
@@ -519,13 +520,15 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
             interior = cv2.erode(stone.astype(np.uint8), _disk(2)) > 0
             cut = stone & ~(interior & (grad > p.edge_cut))
         grains = split_by_tone(cut, rgb, tone_z=p.tone_z, neck_ratio=p.neck_ratio, frag_px=frag_px,
-                               rule=sep, concavity=p.concavity, scores=scores, size_prior=prior)
+                               rule=sep, concavity=p.concavity, scores=scores, size_prior=prior,
+                               area_rule=area_rule)
         if p.edge_cut > 0:
             grains = _grow_labels(grains, stone & (grains == 0), 4)
     else:
         if p.tone_split:
             grains = split_by_tone(stone, g, tone_z=p.tone_z, neck_ratio=p.neck_ratio, frag_px=frag_px,
-                                   rule=sep, concavity=p.concavity, scores=scores, size_prior=prior)
+                                   rule=sep, concavity=p.concavity, scores=scores, size_prior=prior,
+                                   area_rule=area_rule)
         else:
             grains, _, sc = separate_grains(np.where(stone, 2, 0).astype(np.uint8), pixel_mm, method=sep,
                                             concavity=p.concavity, return_scores=True)

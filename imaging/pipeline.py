@@ -85,6 +85,9 @@ class Result:
         return {"scored": True, "n_grains": n, "method": str(self.segmentation.get("separation", "")),
                 "n_size_prior_split": int(prior.sum()), "n_added_by_size_prior": int(sp.get("n_added", 0)),
                 "typical_grain_mm2": sp.get("typical_grain_mm2", {}),
+                "n_split_by_area": int(sp.get("n_split_by_area", 0)),
+                "area_split_ratio": sp.get("area_split_ratio", {}),
+                **({"size_prior_not_used": sp["why_not"]} if "why_not" in sp else {}),
                 "n_unsure_over": n_o, "n_unsure_under": n_u,
                 "mean_over_seg": round(float(np.nanmean(o)), 4), "mean_under_seg": round(float(np.nanmean(u)), 4),
                 "n_grains_range": [n - (n_o + 1) // 2, n + n_u],
@@ -334,7 +337,12 @@ def process_image(image, *, pixel_mm=None, diameter_mm=None, disk_mm, labels=Fal
         grains, gphase, gscores = _renumber(seg_grains, lab, raw_scores)
         if isinstance(prior_info, dict):  # from a photo: one stone mask, its typical area
             gscores["size_prior"] = {"n_added_by_size_prior": prior_info.get("n_added_by_size_prior", 0),
-                                     "typical_grain_px": {"2": prior_info.get("typical_grain_px")}}
+                                     "typical_grain_px": {"2": prior_info.get("typical_grain_px")},
+                                     "n_split_by_area": prior_info.get("n_split_by_area", 0),
+                                     "area_split_ratio": {"2": prior_info.get("area_split_ratio")},
+                                     "n_singles": {"2": prior_info.get("n_singles", 0)}}
+            if "why_not" in prior_info:
+                gscores["size_prior"]["why_not"] = {"2": prior_info["why_not"]}
     elif grains is not None:  # the user's grains (a corrected --grains-out): used as they are
         g_in = np.where(np.isin(lab, (2, 3)), np.asarray(grains, np.int32), 0)
         grains, gphase = _renumber(g_in, lab)
@@ -367,7 +375,12 @@ def process_image(image, *, pixel_mm=None, diameter_mm=None, disk_mm, labels=Fal
         sp = gscores["size_prior"]
         seg["size_prior"] = {"n_added": int(sp.get("n_added_by_size_prior", 0)),
                              "typical_grain_mm2": {PHASES[int(k)]: (None if a is None else round(a * p * p, 4))
-                                                   for k, a in sp.get("typical_grain_px", {}).items()}}
+                                                   for k, a in sp.get("typical_grain_px", {}).items()},
+                             "n_split_by_area": int(sp.get("n_split_by_area", 0)),
+                             "area_split_ratio": {PHASES[int(k)]: v for k, v in sp.get("area_split_ratio", {}).items()},
+                             "n_single_pieces": {PHASES[int(k)]: v for k, v in sp.get("n_singles", {}).items()}}
+        if "why_not" in sp:
+            seg["size_prior"]["why_not"] = {PHASES[int(k)]: v for k, v in sp["why_not"].items()}
     # grains cut by the outline (slivers at the edge of a core): not "retained" grains for the disk check
     rim = outline.mask & ~(cv2.erode(outline.mask.astype(np.uint8), np.ones((3, 3), np.uint8),
                                      borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0)
