@@ -1,7 +1,8 @@
 """Benchmark of the image → specimen pipeline: speed on a 2400 × 2400 photo, accuracy on five sections,
 the hard photos of issue #13 and dense packings.
 
-    python bench/imaging.py [--json OUT.json] [--repeat 3] [--seeds 5]
+    python bench/imaging.py [--json OUT.json] [--repeat 3] [--seeds 5] [--dense-seeds 8] [--reference-tree DIR]
+                            [--speed-only | --dense-only]
 
 Speed: a synthetic 100 mm core photographed at 2400 × 2400 px (pixel 0.045 mm) goes to a specimen
 (disk radius 0.25 mm); each stage's wall time is the best of ``--repeat`` runs, with the process CPU
@@ -17,8 +18,10 @@ issue's targets are printed beside each column.
 Hard photos (issue #13): discs cut by the frame, black / dark / uneven backgrounds, processed grey and
 inverted scans (``imaging.synth.cut_by_frame``, ``with_background``, ``scan_like``), scored inside the
 true disc, with plain Otsu beside the scans. Dense packings: the grain count from the aggregate mask
-on ``imaging.synth.make_mosaic`` and on an independent generator (tests/imaging/indep.py), with the
-earlier 'neck' separation rule beside it. The speed section also times the earlier rule on the same
+on ``imaging.synth.make_mosaic`` and on an independent generator (tests/imaging/indep.py), coverage ×
+seed × generator, with the same separation without its area rule and without its size prior beside
+it, and with ``--reference-tree`` the other checkout's count on the same masks (before/after). The
+speed section also times the earlier rule on the same
 photo (a reference in the same invocation: the machine is shared).
 """
 from __future__ import annotations
@@ -203,54 +206,110 @@ def hard():
     return out, ok
 
 
-def dense(seeds=(1, 2, 3, 4, 5)):
-    """Grain counts in dense packings from the aggregate mask alone (the hard case of separation):
-    synth.make_mosaic (Voronoi mosaic with gaps and contacts) and an independent generator (ellipses
-    grown until they meet, tests/imaging/indep.py), several seeds per coverage; the default separation
-    (size prior on at >= 80 % coverage) beside the watershed alone (size_prior=False) and the earlier
-    'neck' rule. Targets +-10 % up to 85 %, +-20 % at 85-90 %; 93 and 96 % are shown, not judged."""
-    from imaging import separate_grains
+_DENSE_REF_CODE = r"""
+import json, sys
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+from imaging import separate_grains
+z = np.load(sys.argv[2])
+print(json.dumps([int(separate_grains(z[k], 0.1)[0].max()) for k in sorted(z.files, key=int)]))
+"""
+
+
+def dense_cases(seeds):
+    """The dense packings: (generator, asked coverage, seed, phase labels, true count, coverage)."""
     from imaging.synth import make_mosaic
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "imaging"))
     from indep import ellipse_mosaic  # noqa: E402
 
-    out, ok = [], True
-    print(f"\ndense packings: grain count from the mask, seeds {list(seeds)} (error % per seed; default | "
-          "watershed without the size prior | neck rule: mean error)")
-    print(f"{'generator':18s} {'coverage':>8s} {'default: error % per seed':44s} {'mean':>6s} {'max|e|':>6s} "
-          f"{'no prior':>8s} {'neck':>6s} {'unsure':>6s} {'target':>6s}")
     gens = [("indep ellipses", c) for c in (0.75, 0.85, 0.88, 0.90, 0.93, 0.96)] + \
         [("synth.make_mosaic", c) for c in (0.75, 0.85, 0.88, 0.90, 0.93, 0.95)]
     for name, cov in gens:
-        errs, e_off, e_neck, covs, unsure = [], [], [], [], []
         for seed in seeds:
             if name.startswith("synth"):
                 m = make_mosaic(60.0, 0.1, cov, seed=seed)
-                lab = np.where(m.labels >= 2, 2, m.labels).astype(np.uint8)
-                n_true, c = m.n_grains, m.info["coverage"]
+                yield name, cov, seed, np.where(m.labels >= 2, 2, m.labels).astype(np.uint8), m.n_grains, m.info["coverage"]
             else:
                 g, c = ellipse_mosaic(400, 400, 34, cov, seed=seed)
-                lab = np.where(g > 0, 2, 1).astype(np.uint8)
-                n_true = int(g.max())
-            gg, _, sc = separate_grains(lab, 0.1, return_scores=True)
-            n = int(gg.max())
-            n_off = int(separate_grains(lab, 0.1, size_prior=False)[0].max())
-            n_neck = int(separate_grains(lab, 0.1, method="neck")[0].max())
-            errs.append(100.0 * (n - n_true) / n_true)
-            e_off.append(100.0 * (n_off - n_true) / n_true)
-            e_neck.append(100.0 * (n_neck - n_true) / n_true)
-            covs.append(c)
-            unsure.append(int(((sc["over_seg"] > 0.5) | (sc["under_seg"] > 0.5))[1:].sum()) / max(n, 1))
+                yield name, cov, seed, np.where(g > 0, 2, 1).astype(np.uint8), int(g.max()), c
+
+
+def dense(seeds=(1, 2, 3, 4, 5, 6, 7, 8), ref_tree=None):
+    """Grain counts in dense packings from the aggregate mask alone (the hard case of separation):
+    synth.make_mosaic (Voronoi mosaic with gaps and contacts) and an independent generator (ellipses
+    grown until they meet, tests/imaging/indep.py), ``seeds`` per coverage; the default separation
+    beside the same without the area rule (area_rule=False: only notched pieces split by the size
+    prior), without the size prior, and, with ``ref_tree``, another checkout's default (the 'before'
+    of a change: same masks, its code, in a subprocess). Per case also whether the count range the
+    uncertainty scores give (separation_summary's n_grains_range) holds the true count. Targets
+    +-10 % up to 85 %, +-20 % at 85-90 %; 93 and 96 % are shown, not judged."""
+    import subprocess
+    import tempfile
+
+    from imaging import separate_grains
+
+    cases = list(dense_cases(seeds))
+    ref = None
+    if ref_tree:
+        with tempfile.TemporaryDirectory() as d:
+            f = Path(d) / "dense.npz"
+            np.savez_compressed(f, **{str(i): c[3] for i, c in enumerate(cases)})
+            r = subprocess.run([sys.executable, "-c", _DENSE_REF_CODE, str(ref_tree), str(f)], capture_output=True,
+                               text=True, cwd=str(ref_tree))
+        if r.returncode == 0:
+            ref = json.loads(r.stdout.strip().splitlines()[-1])
+        else:
+            print(f"reference tree {ref_tree}: {(r.stderr.strip().splitlines() or ['failed'])[-1]}")
+    per = {}
+    for i, (name, cov, seed, lab, n_true, c) in enumerate(cases):
+        gg, _, sc = separate_grains(lab, 0.1, return_scores=True)
+        n = int(gg.max())
+        n_noarea = int(separate_grains(lab, 0.1, area_rule=False)[0].max())
+        n_off = int(separate_grains(lab, 0.1, size_prior=False)[0].max())
+        o, u = sc["over_seg"][1:], sc["under_seg"][1:]
+        n_o, n_u = int(np.count_nonzero(o > 0.5)), int(np.count_nonzero(u > 0.5))
+        lo, hi = n - (n_o + 1) // 2, n + n_u  # as ProcessResult.separation_summary
+        e = lambda k: 100.0 * (k - n_true) / n_true  # noqa: E731
+        row = per.setdefault((name, cov), {"generator": name, "coverage_asked": cov, "seeds": [], "coverage": [],
+                                           "n_true": [], "n": [], "err_pct": [], "err_pct_no_area_rule": [],
+                                           "err_pct_no_size_prior": [], "err_pct_reference": [],
+                                           "unsure_share": [], "range": [], "truth_in_range": []})
+        row["seeds"].append(seed)
+        row["coverage"].append(c)
+        row["n_true"].append(n_true)
+        row["n"].append(n)
+        row["err_pct"].append(e(n))
+        row["err_pct_no_area_rule"].append(e(n_noarea))
+        row["err_pct_no_size_prior"].append(e(n_off))
+        row["err_pct_reference"].append(e(ref[i]) if ref else None)
+        row["unsure_share"].append(int(np.count_nonzero((o > 0.5) | (u > 0.5))) / max(n, 1))
+        row["range"].append([lo, hi])
+        row["truth_in_range"].append(bool(lo <= n_true <= hi))
+    out, ok = [], True
+    refs = "reference tree's default | " if ref else ""
+    print(f"\ndense packings: grain count error % from the mask, seeds {list(seeds)}; per seed the default, then "
+          f"mean / max|e| of: the default | {refs}no area rule | no size prior; 'in range': seeds whose true count "
+          f"lies in the range the uncertainty scores give")
+    print(f"{'generator':18s} {'cov':>5s} {'default: error % per seed':{7 * len(seeds)}s} {'mean':>6s} {'max|e|':>6s} "
+          + (f"{'ref mean':>8s} {'ref max':>7s} " if ref else "")
+          + f"{'no area':>7s} {'no prior':>8s} {'unsure':>6s} {'in range':>8s} {'target':>6s}")
+    for (name, cov), row in per.items():
+        errs = row["err_pct"]
         tol = 10.0 if cov <= 0.85 + 1e-9 else (20.0 if cov <= 0.90 + 1e-9 else None)
-        good = tol is None or max(abs(e) for e in errs) <= tol
+        good = tol is None or max(abs(x) for x in errs) <= tol
         ok &= good
-        out.append({"generator": name, "coverage": float(np.mean(covs)), "seeds": list(seeds), "err_pct": errs,
-                    "err_pct_no_size_prior": e_off, "err_pct_neck": e_neck, "unsure_share": unsure,
-                    "target_pct": tol, "ok": bool(good)})
-        print(f"{name:18s} {np.mean(covs):8.3f} {' '.join(f'{e:+6.1f}' for e in errs):44s} {np.mean(errs):+6.1f} "
-              f"{max(abs(e) for e in errs):6.1f} {np.mean(e_off):+8.1f} {np.mean(e_neck):+6.1f} "
-              f"{np.mean(unsure):6.2f} {('' if tol is None else f'{tol:5.0f}%'):>6s}  {'' if good else 'MISSED'}")
+        row.update(target_pct=tol, ok=bool(good), coverage_mean=float(np.mean(row["coverage"])))
+        out.append(row)
+        rtxt = ""
+        if ref:
+            re_ = row["err_pct_reference"]
+            rtxt = f"{np.mean(re_):+8.1f} {max(abs(x) for x in re_):7.1f} "
+        print(f"{name:18s} {np.mean(row['coverage']):5.3f} {' '.join(f'{x:+6.1f}' for x in errs):{7 * len(seeds)}s} "
+              f"{np.mean(errs):+6.1f} {max(abs(x) for x in errs):6.1f} {rtxt}"
+              f"{np.mean(row['err_pct_no_area_rule']):+7.1f} {np.mean(row['err_pct_no_size_prior']):+8.1f} "
+              f"{np.mean(row['unsure_share']):6.2f} {sum(row['truth_in_range']):4d}/{len(errs):<3d} "
+              f"{('' if tol is None else f'{tol:5.0f}%'):>6s}  {'' if good else 'MISSED'}")
     return out, ok
 
 
@@ -260,12 +319,14 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--reference-tree", default=None, metavar="DIR",
-                    help="another checkout (e.g. /work/main) whose pipeline is timed on the same photo, interleaved")
+                    help="another checkout (e.g. /work/main): its pipeline timed on the same photo, interleaved, "
+                         "and its grain counts on the same dense masks (before/after)")
     ap.add_argument("--speed-only", action="store_true", help="only the speed section")
     ap.add_argument("--dense-only", action="store_true", help="only the dense-packing section")
+    ap.add_argument("--dense-seeds", type=int, default=8, help="seeds 1..N per dense packing (default 8)")
     a = ap.parse_args(argv)
     if a.dense_only:
-        rows, ok = dense()
+        rows, ok = dense(tuple(range(1, a.dense_seeds + 1)), a.reference_tree)
         if a.json:
             Path(a.json).write_text(json.dumps({"dense": rows, "all_met": ok}, indent=2, default=float) + "\n")
         return 0 if ok else 1
@@ -311,7 +372,7 @@ def main(argv=None):
     print(("all targets met" if ok else "SOME TARGETS MISSED") + f" on the {a.seeds} default sections "
           "(the touch 30 % row is a stress case, not judged)")
     hard_rows, hard_ok = hard()
-    dense_rows, dense_ok = dense()
+    dense_rows, dense_ok = dense(tuple(range(1, a.dense_seeds + 1)), a.reference_tree)
     print(f"\nhard photos: {'all targets met' if hard_ok else 'SOME TARGETS MISSED'}; dense packings: "
           f"{'all targets met' if dense_ok else 'SOME TARGETS MISSED'}")
     ok = ok and hard_ok and dense_ok

@@ -48,6 +48,9 @@ MIN_RATIO = 2.0
 AREA_SPLIT = 2.5
 #: ... the area threshold is at least exp(AREA_SIGMAS x robust sd of the single stones' log area)
 AREA_SIGMAS = 3.0
+#: ... and at most this: at 96 % the single-looking pieces include clusters, which widen their spread
+#: (exp(3 s) reached 5-8 on the ellipse packings and no cluster was split)
+AREA_SPLIT_MAX = 4.0
 #: the typical area needs at least this many single-looking pieces; fewer: no split
 MIN_SINGLES = 5
 #: over-segmentation score given to every piece of a size-prior split (its cuts are a guess)
@@ -134,8 +137,9 @@ def single_sizes(area, under, on_frame=None, min_singles=MIN_SINGLES, exclude_ra
 
 
 def area_split_ratio(sigma_log):
-    """Area (in typical stone areas) from which a piece is split whatever its outline."""
-    return float(max(AREA_SPLIT, np.exp(AREA_SIGMAS * sigma_log)))
+    """Area (in typical stone areas) from which a piece is split whatever its outline:
+    exp(AREA_SIGMAS × sigma_log) within [AREA_SPLIT, AREA_SPLIT_MAX]."""
+    return float(np.clip(np.exp(AREA_SIGMAS * sigma_log), AREA_SPLIT, AREA_SPLIT_MAX))
 
 
 def area_under_score(area, a_typ, ratio_split):
