@@ -51,6 +51,9 @@ AREA_SIGMAS = 3.0
 #: ... and at most this: at 96 % the single-looking pieces include clusters, which widen their spread
 #: (exp(3 s) reached 5-8 on the ellipse packings and no cluster was split)
 AREA_SPLIT_MAX = 4.0
+#: compactness of the watershed that splits a convex cluster (skimage.segmentation.watershed): 1 per
+#: pixel of distance to the marker against 1 per pixel of distance-transform depth
+AREA_COMPACTNESS = 1.0
 #: the typical area needs at least this many single-looking pieces; fewer: no split
 MIN_SINGLES = 5
 #: over-segmentation score given to every piece of a size-prior split (its cuts are a guess)
@@ -201,7 +204,10 @@ def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_off
         near = cKDTree(pts).query(cen)[1]  # the piece's pixel nearest each centre is its marker
         markers = np.zeros(reg.shape, np.int32)
         markers[yy[near], xx[near]] = np.arange(1, k + 1)
-        w = watershed(-dist[sl], markers, mask=reg)
+        # a notched cluster is cut along the distance-transform valleys (through its notches); a convex
+        # one (area rule) has no valleys to follow: a compact watershed (Neubert & Protzel 2014) gives
+        # its centroidal cells (plain flooding let the marker on the ridge take 5/6 of a 2 x 3 block)
+        w = watershed(-dist[sl], markers, mask=reg, compactness=0.0 if by_notch[i] else AREA_COMPACTNESS)
         present = np.unique(w[reg])  # two centres may have snapped to one pixel
         lut = np.zeros(k + 1, np.int64)
         lut[present] = np.r_[i, nxt + np.arange(1, present.size)]
