@@ -77,6 +77,10 @@ PRIOR_COVERAGE = 0.80
 #: stone on the ellipse packings at 85 %) and the rule split single large stones (+13 % against +9 %
 #: at 85 %, seed 1 of 10); above it pockets are rare and convex clusters common (bench/imaging.py)
 AREA_RULE_COVERAGE = 0.90
+#: photos (segment(), split_by_tone) do not use the area rule: their count already overshoots at
+#: 90-93 % (the tone split and PHOTO_K_OFFSET), and the rule added to it (ellipse photos, seeds 1, 3, 4,
+#: 9, 10, 11: mean +6.8 against +2.5 % at 90 %, +11.5 against +8.8 % at 93 %)
+PHOTO_AREA_RULE = False
 
 
 def kmeans_points(pts, k, iters=20, max_points=20000):

@@ -496,12 +496,12 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
     scores = {}
     from ._grains import choose_method
 
-    from ._dense import AREA_RULE_COVERAGE, PHOTO_PRIOR_COVERAGE
+    from ._dense import PHOTO_AREA_RULE, PHOTO_PRIOR_COVERAGE
 
     cover = float(np.count_nonzero(stone)) / max(int(np.count_nonzero(mask)), 1)
     sep = choose_method(p.separation, cover)
     prior = sep == "concavity" and (cover >= PHOTO_PRIOR_COVERAGE if p.size_prior == "auto" else bool(p.size_prior))
-    area_rule = prior and cover >= AREA_RULE_COVERAGE
+    area_rule = prior and PHOTO_AREA_RULE
     info["separation"] = sep
     if p.tone_split and image.ndim == 3:
         # colour flattened by the same lighting field; touching stones of different tone are split
