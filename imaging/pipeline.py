@@ -91,7 +91,12 @@ class Result:
                 "n_unsure_over": n_o, "n_unsure_under": n_u,
                 "mean_over_seg": round(float(np.nanmean(o)), 4), "mean_under_seg": round(float(np.nanmean(u)), 4),
                 "n_grains_range": [n - (n_o + 1) // 2, n + n_u],
-                "scores": "per grain in the grain table: over_seg_score, under_seg_score (0 sure .. 1 unsure)"}
+                "scores": "per grain in the grain table and in per_grain: over_seg_score, under_seg_score "
+                          "(0 sure .. 1 unsure); label = the id in --grains-out",
+                "per_grain": {"label": np.asarray(self.table["label"]).astype(int).tolist(),
+                              "over_seg_score": [round(float(x), 3) for x in o],
+                              "under_seg_score": [round(float(x), 3) for x in u],
+                              "size_prior_split": prior.astype(bool).tolist()}}
 
     def summary(self):
         """The JSON of ``asphalt-dem specimen --json`` (contract keys first, then extensions)."""

@@ -271,3 +271,31 @@ def test_no_outline_names_what_it_saw_and_the_option(tmp_path, capsys):
     # --outline circle where there is none names the other options
     err = _bad(tmp_path, capsys, tmp_path / "noise.png", "--pixel-mm", 0.1, "--outline", "circle", "--disk-mm", 0.5)
     assert "noise.png" in err and "--outline auto, none or MASK.png" in err
+
+
+def test_per_grain_scores_in_the_json_of_a_dense_mask(tmp_path):
+    # a full mosaic (96 %, independent ellipse generator) as a label image: the JSON carries every
+    # grain's over-/under-segmentation score under the grain ids of --grains-out, consistent with its
+    # summary; the grains the size prior made are flagged unsure, large pieces carry the area term
+    import sys
+
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
+    from indep import ellipse_mosaic
+
+    g, _ = ellipse_mosaic(400, 400, 34, 0.96, seed=10)
+    cv2.imwrite(str(tmp_path / "m.png"), np.where(g > 0, 2, 1).astype(np.uint8))
+    assert _run(tmp_path / "m.png", "--labels", "--pixel-mm", 0.1, "--disk-mm", 0.3, "-o", tmp_path / "m.npz",
+                "--json", tmp_path / "m.json", "--grains-out", tmp_path / "G.png") == 0
+    s = json.loads((tmp_path / "m.json").read_text())
+    sep = s["separation"]
+    pg = sep["per_grain"]
+    ids = cv2.imread(str(tmp_path / "G.png"), cv2.IMREAD_UNCHANGED)
+    assert pg["label"] == sorted(int(i) for i in np.unique(ids) if i > 0) and len(pg["label"]) == s["n_grains"]
+    o, u, f = (np.asarray(pg[k]) for k in ("over_seg_score", "under_seg_score", "size_prior_split"))
+    assert np.all((o >= 0) & (o <= 1)) and np.all((u >= 0) & (u <= 1))
+    assert sep["n_unsure_over"] == int((o > 0.5).sum()) and sep["n_unsure_under"] == int((u > 0.5).sum())
+    assert f.sum() == sep["n_size_prior_split"] > 0 and np.all(o[f] >= 0.6)
+    assert sep["n_split_by_area"] > 0 and sep["area_split_ratio"]["aggregate"] >= 2.5
+    a_typ = sep["typical_grain_mm2"]["aggregate"] / 0.01  # px
+    area = np.bincount(ids.ravel())[np.asarray(pg["label"])]
+    assert np.all(u[area >= 2.0 * a_typ] > 0)
