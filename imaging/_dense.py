@@ -172,7 +172,9 @@ def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_off
     info = {"typical_grain_px": None, "n_split_pieces": 0, "n_added_by_size_prior": 0, "n_singles": 0,
             "sigma_log_area": None, "area_split_ratio": None, "n_split_by_area": 0}
     flag = np.zeros(n + 1, bool)
-    ss = single_sizes(area, under, on_frame) if n else None
+    # the pieces the area rule would split are not samples of one stone; without the rule (photos, masks
+    # below AREA_RULE_COVERAGE) the typical area is the plain median, as before the rule
+    ss = single_sizes(area, under, on_frame, exclude_ratio=AREA_SPLIT if area_rule else None) if n else None
     if ss is None:
         info["why_not"] = f"fewer than {MIN_SINGLES} single-looking pieces inside the frame: no typical size"
         return g, n, flag, info
