@@ -49,7 +49,8 @@ AREA_SPLIT = 2.5
 #: ... the area threshold is at least exp(AREA_SIGMAS x robust sd of the single stones' log area)
 AREA_SIGMAS = 3.0
 #: ... and at most this: at 96 % the single-looking pieces include clusters, which widen their spread
-#: (exp(3 s) reached 5-8 on the ellipse packings and no cluster was split)
+#: (exp(3 s) was 6.4, 7.5, 7.7 and 19 on seeds 8, 5, 12 and 9 of the ellipse packings at 96 %: on seeds
+#: 9 and 12 nothing was split)
 AREA_SPLIT_MAX = 4.0
 #: compactness of the watershed that splits a convex cluster (skimage.segmentation.watershed): 1 per
 #: pixel of distance to the marker against 1 per pixel of distance-transform depth
