@@ -9,7 +9,10 @@ Each case is the same diagnosis from a cold start on one LocalCluster (started o
   by the ladder, a Jacobian column that is a scan point — is run once);
 * ``reference`` (``--reference nocache``, default): the same diagnosis with the run cache disabled (every run
   asked for is run; identical jobs inside one batch are still run once); ``--reference serial``: the cache on,
-  a one-worker cluster (serial execution); ``--reference none``: no reference.
+  a one-worker cluster (serial execution); ``--reference scaling``: the cache on, every run at dem2d's own
+  quasi-static rule (max(20,000, 500 × disks across) steps per 1 % travel) instead of the diagnosis' 2× faster
+  one (``diagnose.dem.protocol.STEPS_PER_DISK_ACROSS``): the cost of the scaling and whether the answer moves;
+  ``--reference none``: no reference.
 
 The runs' own CPU time (``time.process_time`` in each worker) is summed too: on a machine shared with other
 jobs the wall time measures the machine, the CPU time / workers what the diagnosis costs on idle cores.
@@ -61,11 +64,11 @@ def _main_rss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_case(name, runner, ds, start, log):
+def run_case(name, runner, ds, start, log, itt_options=None):
     from diagnose.dem import diagnose_dem
 
     t0, c0 = time.perf_counter(), time.process_time()
-    d = diagnose_dem(dataset=ds, params=start, runner=runner, log=log)
+    d = diagnose_dem(dataset=ds, params=start, runner=runner, log=log, itt_options=itt_options)
     wall, main_cpu = time.perf_counter() - t0, time.process_time() - c0
     j = d.to_json()
     rss = runner.worker_peak_rss_mb() or {}
@@ -73,12 +76,22 @@ def run_case(name, runner, ds, start, log):
             "refused": runner.stats["refused"], "runs_per_s": runner.stats["runs"] / wall if wall > 0 else None,
             "worker_run_s": sum(s["run_s"] for s in runner.stages.values()),
             "worker_cpu_s": sum(s.get("cpu_s", 0.0) for s in runner.stages.values()),
-            "main_cpu_s": main_cpu,
+            "main_cpu_s": main_cpu, "steps": sum(s.get("steps", 0) for s in runner.stages.values()),
+            "stops": _sum_stops(runner.stages),
+            "steps_per_1pct_diameter_travel": d.problem.settings[0]["itt_options"]["steps_to_reference"],
             "stages": {k: dict(v) for k, v in runner.stages.items()},
             "peak_rss_mb": {"main": _main_rss_mb(), "workers": {str(k): v for k, v in rss.items()}},
             "missing": j["missing"], "final_model": j["final_model"], "start_error": j["steps"][0]["error"],
             "final_error": j["final_error"], "noise": {k: j["noise"][k] for k in ("peak_load_pct", "curve_pct")},
             "final_factors": j["final_factors"]}
+
+
+def _sum_stops(stages):
+    out = {}
+    for s in stages.values():
+        for k, v in s.get("stops", {}).items():
+            out[k] = out.get(k, 0) + v
+    return out
 
 
 def print_case(c):
@@ -87,6 +100,9 @@ def print_case(c):
           f"(CPU {c['worker_cpu_s']:.1f} s), main process CPU {c['main_cpu_s']:.1f} s (fits, scheduler); "
           f"peak memory main {c['peak_rss_mb']['main']:.0f} MB, workers "
           + ", ".join(f"{v:.0f}" for v in c["peak_rss_mb"]["workers"].values()) + " MB")
+    print(f"  quasi-static scaling: {c['steps_per_1pct_diameter_travel']} steps per 1 % travel; {c['steps']} steps "
+          f"in all ({c['steps'] / max(c['runs'], 1):.0f} per run); runs stopped by " +
+          ", ".join(f"{k} {v}" for k, v in sorted(c["stops"].items())))
     print(f"  {'stage':<34} {'jobs':>5} {'runs':>5} {'hits':>5} {'wall s':>8} {'runs/s':>7} {'run s':>8} {'CPU s':>8}")
     for k, s in c["stages"].items():
         rps = s["runs"] / s["wall_s"] if s["wall_s"] > 0 else float("nan")
@@ -113,6 +129,11 @@ def _partial(a, out, cases, running=None):
                             "load_average_now": os.getloadavg()})
 
 
+def _sample_load(out):
+    """The 1-minute load average, sampled every minute during the new case (``load_average_samples``)."""
+    out.setdefault("load_average_samples", []).append(round(os.getloadavg()[0], 2))
+
+
 def _every(seconds, fn):
     """Call ``fn`` every ``seconds`` in a daemon thread until the returned event is set."""
     import threading
@@ -136,7 +157,7 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--disks", type=int, default=None, help="disks per specimen, about (default 3000; --quick 400)")
     ap.add_argument("--quick", action="store_true", help="a small version: ~400-disk specimens")
-    ap.add_argument("--reference", choices=("nocache", "serial", "none"), default="nocache")
+    ap.add_argument("--reference", choices=("nocache", "serial", "scaling", "none"), default="nocache")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args()
     disks = a.disks or (400 if a.quick else 3000)
@@ -149,6 +170,8 @@ def main():
     load0 = os.getloadavg()
     D, items = _specimens(disks, 3)
     n_disks = [int(((s.phase >= 1) & (s.phase <= 3)).sum()) for _, s, _ in items]
+    # dem2d's single-run rule (dem2d.itt.IttRun): max(20000, 500 x disks across), 0.5 mm disks
+    dem2d_steps = int(max(20000, 500 * D / (2 * 0.5)))
     start = load_params()
     tmp = tempfile.TemporaryDirectory()
     out = {"diameter_mm": D, "disk_mm": 0.5, "n_disks": n_disks, "workers": a.workers, "cpu_count": os.cpu_count(),
@@ -169,8 +192,8 @@ def main():
             out["planted"] = {"runs": planter.stats["runs"], "wall_s": time.perf_counter() - t0}
         ds = read_itt_curves(curves, specimens={k: s for k, s, _ in items})
         with Runner(cache=os.path.join(tmp.name, "cache"), client=client, progress=not a.quiet) as r:
-            stop = _every(60.0, lambda: _partial(a, out, cases, {"case": "new", "running": True,
-                                                                 "stages": {k: dict(v) for k, v in r.stages.items()}}))
+            stop = _every(60.0, lambda: (_sample_load(out), _partial(a, out, cases, {
+                "case": "new", "running": True, "stages": {k: dict(v) for k, v in r.stages.items()}})))
             try:
                 cases.append(run_case("new", r, ds, start, log))
             finally:
@@ -180,6 +203,11 @@ def main():
         if a.reference == "nocache":
             with Runner(cache=False, client=client, progress=not a.quiet) as r:
                 cases.append(run_case("reference: run cache disabled", r, ds, start, log))
+            print_case(cases[-1])
+        if a.reference == "scaling":
+            with Runner(cache=os.path.join(tmp.name, "cache-dem2d-rule"), client=client, progress=not a.quiet) as r:
+                cases.append(run_case(f"reference: dem2d's rule ({dem2d_steps} steps/1 %)", r, ds, start, log,
+                                      itt_options={"steps_to_reference": dem2d_steps}))
             print_case(cases[-1])
     finally:
         client.close()
@@ -197,17 +225,20 @@ def main():
     out["cases"] = cases
     out["load_average_end"] = os.getloadavg()
     new = cases[0]
+    ls = out.get("load_average_samples") or [float("nan")]
     print(f"\n{len(items)} specimens of {min(n_disks)}-{max(n_disks)} disks (D = {D} mm), {a.workers} workers, "
           f"{os.cpu_count()} cores; cluster start {out['cluster_start_s']:.1f} s; planted curves "
           f"{out['planted']['runs']} runs, {out['planted']['wall_s']:.1f} s; load average (1/5/15 min) at start "
           + "/".join(f"{x:.1f}" for x in load0) + ", at end " + "/".join(f"{x:.1f}" for x in out["load_average_end"])
-          + " (a shared machine: other developers' jobs run beside this one)")
+          + f"; during the new case (1-min, every minute) min {min(ls):.1f}, mean {sum(ls) / len(ls):.1f}, "
+          f"max {max(ls):.1f} (a shared machine: other developers' jobs run beside this one)")
     for c in cases:
         print(f"  {c['case']:<32} {c['wall_s']:8.1f} s  {c['runs']:5d} runs  {c['cache_hits']:5d} cache hits  "
               f"idle-core estimate {_idle(c, a.workers):7.1f} s  "
               f"-> missing {c['missing']}")
     if len(cases) > 1:
-        print(f"  new / reference wall time: {new['wall_s'] / cases[1]['wall_s']:.2f}")
+        print(f"  new / reference wall time: {new['wall_s'] / cases[1]['wall_s']:.2f}, runs' CPU time: "
+              f"{new['worker_cpu_s'] / max(cases[1]['worker_cpu_s'], 1e-9):.2f}")
     if not a.quick and disks >= 3000:
         print(f"  target {TARGET_S / 60:.0f} min: wall time {new['wall_s'] / 60:.1f} min "
               f"({'met' if new['wall_s'] <= TARGET_S else 'NOT met'} on this machine as loaded), idle-core estimate "

@@ -16,7 +16,9 @@ def add_arguments(p):
                         "'asphalt-dem params NAME' prints one)")
     g.add_argument("--params", help="parameter JSON (may start from \"base\": PRESET; "
                                     "'asphalt-dem params NAME --json P.json' writes a full one to edit)")
-    p.add_argument("--rate-mm-min", type=float, default=1.0, help="lab plate speed, mm/min (default 1)")
+    p.add_argument("--rate-mm-min", type=float, default=1.0,
+                   help="lab plate speed, mm/min (default 1: the seed paper's test, Sheng et al. 2020; the "
+                        "IDEAL-CT and 'calibrate'/'diagnose --dem itt' use 50, ASTM D8225)")
     p.add_argument("--measured", help="lab ITT curve CSV (specimen,displacement_mm,load_kN) to compare with")
     p.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     p.add_argument("--steps-to-reference", type=int, default=None,

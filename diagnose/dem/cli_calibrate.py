@@ -136,9 +136,9 @@ def read_dataset(args, curves, out_json, tokens=(), option="--fit"):
 
 def inputs_json(ds, sections):
     """What the output JSON says about the inputs: the rate rule and, with --synth-gradation, the sections."""
-    from .protocol import rate_rule
+    from .protocol import rate_rule, scaling_rule
 
-    out = {"rate_mm_min": rate_rule(ds),
+    out = {"rate_mm_min": rate_rule(ds), "quasi_static": scaling_rule(ds),
            "specimens": {ms.specimen: {"path": ms.spec_path, "content_hash": ms.spec_hash} for ms in ds.specimens}}
     if sections is not None:
         out["synth_sections"] = sections.to_json()

@@ -38,6 +38,17 @@ SCHEMA = ("specimen", "displacement_mm", "load_kN")
 TRAVEL_MARGIN = 1.15
 #: … or until the load falls this far below the lowest measured post-peak fraction of the peak
 FRACTION_MARGIN = 0.05
+#: the diagnosis' quasi-static time scaling: a plate travel of 1 % of the diameter takes
+#: max(STEPS_MIN, STEPS_PER_DISK_ACROSS × disks across the diameter) steps; dem2d's rule for a single run
+#: (``dem2d.itt.IttRun``) is max(20,000, 500 × disks across). Same floor (small discs: the DEM diagnose tests'
+#: 22 mm discs run exactly as before), 0.7× the steps above it (2,905-disk discs: 20,125 instead of 28,750; the
+#: plates 1.43× faster, every viscosity ÷ 1.43 more, Deborah numbers still the lab's). Measured, interleaved in
+#: one invocation (bench/itt_scaling.py, docs/diagnose_dem.md "Speed"): at 1.43× the peak load, displacement at
+#: peak and pre-peak load move no more than a 0.3 % rate change moves them; at 2× a calibration of the tests'
+#: discs moved the stiffness by 4 standard errors, so the floor stays. A run's ``itt_options`` steps_to_reference
+#: wins.
+STEPS_PER_DISK_ACROSS = 350
+STEPS_MIN = 20000
 
 
 def specimen_hash(spec):
@@ -201,6 +212,18 @@ def rate_rule(ds):
                             for ms in ds.specimens}}
 
 
+def scaling_rule(ds):
+    """The quasi-static time scaling of the diagnosis' runs, per specimen (the output JSON's
+    ``inputs.quasi_static``; each run's own factors are in its result's ``scaling``)."""
+    return {"rule": f"steps per 1 % plate travel = max({STEPS_MIN}, {STEPS_PER_DISK_ACROSS} x disks across the "
+                    "diameter) (dem2d's single-run rule: max(20000, 500 x disks across)); plates time_scale x faster "
+                    "than the lab, every viscosity / time_scale (Deborah numbers kept); each run's factors in its "
+                    "result's scaling; bench/itt_scaling.py shows peak load, displacement at peak and pre-peak load "
+                    "insensitive to it",
+            "steps_per_1pct_diameter_travel": {ms.specimen: steps_to_reference(ms.spec) for ms in ds.specimens
+                                               if ms.spec is not None}}
+
+
 def _attach_specimens(ds, specimens_dir, specimens):
     from asphalt_dem.specimen_io import load_specimen
 
@@ -221,6 +244,14 @@ def _attach_specimens(ds, specimens_dir, specimens):
             raise InputError(f"specimen {ms.specimen} has no DEM specimen", path=ms.source, field="--specimens",
                              fix="give --specimens DIR with DIR/SPECIMEN.npz for every measured specimen")
         ms.spec_hash = specimen_hash(ms.spec)
+
+
+def steps_to_reference(spec):
+    """The diagnosis' steps per 1 % plate travel for a DEM specimen (:data:`STEPS_PER_DISK_ACROSS`)."""
+    ph = np.asarray(spec.phase)
+    r = np.asarray(spec.r_mm, float)[(ph >= 1) & (ph <= 3)]
+    n_across = float(spec.diameter_mm) / (2.0 * float(np.median(r))) if r.size else 0.0
+    return int(max(STEPS_MIN, round(STEPS_PER_DISK_ACROSS * n_across)))
 
 
 def geometry(ms, dem_diameter_mm=None):
@@ -298,7 +329,10 @@ def _simulate_itt(spec, params, settings):
             float(summ["displacement_at_peak_mm"] * L), "its_MPa": float(summ["its_MPa"]),
             "stop_reason": run.stop_reason, "steps": int(summ["steps"]), "n_disks": int(summ["n_disks"]),
             "broken_bonds": int(summ["broken_bonds"]["total"]), "wall_s": time.perf_counter() - t0,
-            "energy_closure_pct": float(summ["energy"]["closure_pct"])}
+            "energy_closure_pct": float(summ["energy"]["closure_pct"]),
+            # the quasi-static scaling this run used (explicit, reported: docs/diagnose_dem.md "Speed")
+            "scaling": {k: summ["scaling"][k] for k in ("steps_per_1pct_diameter_travel", "time_scale",
+                                                        "viscosity_factor", "mass_scale", "dt_s")}}
 
 
 def sim_at(result, d_mm):
@@ -350,7 +384,8 @@ class ITT(VirtualTest):
         travel = max(TRAVEL_MARGIN * d_last, 2.0 * ms.displacement_at_peak_mm) / d_lab
         return {"test": "itt", "scale": L, "diameter_lab_mm": d_lab, "thickness_mm": t, "rate_lab_mm_min": rate,
                 "rate_dem_mm_min": rate / L, "stop_fraction": round(stop, 4),
-                "max_travel_fraction": round(travel, 6), "itt_options": self.itt_options,
+                "max_travel_fraction": round(travel, 6),
+                "itt_options": {"steps_to_reference": steps_to_reference(ms.spec), **self.itt_options},
                 "source": ms.spec_path}
 
     def simulate(self, spec, params, settings):

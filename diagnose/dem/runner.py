@@ -62,7 +62,8 @@ class Runner:
 
     ``stats``: runs, cache hits, refused runs, wall time in batches; ``stages``: the same per stage (the part
     of each batch's ``desc`` before ": ", e.g. ``base``, ``score candidates``, ``refit +interface:rap``) with the
-    workers' summed run time (``run_s``).
+    workers' summed run time (``run_s``) and CPU time (``cpu_s``), the runs' explicit steps (``steps``) and why
+    they stopped (``stops``: {fraction | travel | steps | refused: count}, :func:`_stop_kind`).
     """
 
     def __init__(self, cache=None, scheduler=None, n_workers=None, progress=True, client=None):
@@ -119,7 +120,7 @@ class Runner:
         todo = {}
         st = self.stages.setdefault(desc.split(": ", 1)[0], {"batches": 0, "jobs": 0, "runs": 0, "cache_hits": 0,
                                                              "refused": 0, "wall_s": 0.0, "run_s": 0.0,
-                                                             "cpu_s": 0.0})
+                                                             "cpu_s": 0.0, "steps": 0, "stops": {}})
         st["batches"] += 1
         st["jobs"] += len(jobs)
         t_batch = time.perf_counter()
@@ -160,6 +161,9 @@ class Runner:
                     st["refused"] += r.get("status") != "ok"
                     st["run_s"] += float(r.get("wall_s", 0.0))
                     st["cpu_s"] += float(r.get("cpu_s", 0.0))
+                    st["steps"] += int(r.get("steps", 0))
+                    why = _stop_kind(r)
+                    st["stops"][why] = st["stops"].get(why, 0) + 1
                     for i in todo[k]:
                         out[i] = r
                     if bar is not None:
@@ -170,6 +174,17 @@ class Runner:
             self.stats["run_wall_s"] += time.perf_counter() - t0
         st["wall_s"] += time.perf_counter() - t_batch
         return out
+
+
+def _stop_kind(r):
+    """Why a run ended, in a word: ``fraction`` (its load fell below the stop fraction past its peak: past the
+    measured post-peak points), ``travel`` (the travel cap past the last measured displacement), ``steps``,
+    ``refused``."""
+    if r.get("status") != "ok":
+        return "refused"
+    s = r.get("stop_reason", "")
+    return "fraction" if s.startswith("load fell") else "travel" if s.startswith("plate travel") else \
+        "steps" if s.startswith("reached max_steps") else (s or "?")
 
 
 def _peak_rss_mb():

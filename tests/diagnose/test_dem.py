@@ -26,18 +26,28 @@ from asphalt_dem.errors import InputError
 from _dem_sets import PLANT, RAP_LEVELS, _check_recovery, _make, items, null_set, runner, spec_dir, start  # noqa: F401  (fixtures)
 
 
-def test_calibration_recovers_planted_factors(null_set, spec_dir, start, runner):
+def test_calibration_recovers_planted_factors(null_set, spec_dir, start, runner, tmp_path):
     """From sheng2020 (the ladder's own start: these runs are the null diagnosis' base, taken from the cache)."""
+    import shutil
+
     from diagnose.dem import calibrate
 
     cal = calibrate(null_set, spec_dir, params=start, runner=runner)
     j = cal.to_json()
     _check_recovery(j, PLANT, start)
-    # a rerun is free: every run comes from the cache, and the answer is the same
+    # the runs used the diagnosis' quasi-static scaling, reported with each run
+    from diagnose.dem.protocol import STEPS_MIN
+
+    assert {r["scaling"]["steps_per_1pct_diameter_travel"] for r in cal.fit.point.results} == {STEPS_MIN}  # 22 mm: the floor
+    # a rerun is free: every run comes from the cache, and the answer is the same — also with the specimens in
+    # another folder (the cache is keyed by content: specimen hash, resolved parameters, settings; not by path)
+    moved = tmp_path / "moved-specimens"
+    shutil.copytree(spec_dir, moved)
     before = dict(runner.stats)
-    again = calibrate(null_set, spec_dir, params=start, runner=runner).to_json()
-    assert runner.stats["runs"] == before["runs"]
-    assert again["factors"] == j["factors"]
+    for d in (spec_dir, moved):
+        again = calibrate(null_set, d, params=start, runner=runner).to_json()
+        assert runner.stats["runs"] == before["runs"], d
+        assert again["factors"] == j["factors"]
 
 
 def test_diagnose_null_set_names_nothing(null_set, spec_dir, start, runner):
@@ -181,6 +191,13 @@ def test_lab_to_dem_similarity_settings(items):
     assert st["thickness_mm"] == 62.0
     assert st["stop_fraction"] == pytest.approx(0.85 - 0.05)
     assert st["max_travel_fraction"] == pytest.approx(max(1.15 * 4.5, 6.0) / 150.0)
+    # the quasi-static scaling is a setting (part of the cache key): max(20000, 350 x disks across the diameter)
+    from dem2d.fixture import make_disc_specimen
+    from diagnose.dem.protocol import steps_to_reference
+
+    assert st["itt_options"]["steps_to_reference"] == 20000  # 22 disks across: the floor
+    assert steps_to_reference(make_disc_specimen(80.0, 0.5, grain_mm=(2.0, 6.0))) == 350 * 80
+    assert ITT({"steps_to_reference": 5000}).settings(ms)["itt_options"]["steps_to_reference"] == 5000  # a user's wins
 
 
 def test_diagnose_dem_cli_refuses_before_any_run(tmp_path, capsys, curves, spec_dir):
