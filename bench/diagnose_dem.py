@@ -1,5 +1,6 @@
 """Benchmark: ``diagnose --dem itt`` (calibrated base + every candidate of the ladder) over 9 engine-made curves
-of ~3,000-disk specimens: 3 RAP contents (10, 25, 40 %) × 3 replicates, ``interface:rap`` planted at × 0.4 with
+of ~3,000-disk specimens: 5 RAP contents (0, 10, 20, 30, 40 %) with 1, 2, 2, 2, 2 replicates (``--rap-set old``: the
+earlier 3 contents 10, 25, 40 % × 3), ``interface:rap`` planted at × 0.4 with
 stiffness × 0.6 and strength × 1.4 (from sheng2020), 2 % specimen-to-specimen load scatter. Target: the
 diagnosis within 15 minutes on 2 cores.
 
@@ -41,11 +42,19 @@ sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 TARGET_S = 15 * 60.0
-RAP = (10.0, 25.0, 40.0)
+#: RAP contents and replicates per content (9 specimens). Five contents, 0 % among them, as in the DEM diagnose
+#: tests (tests/diagnose/_dem_sets.py): interface:rap acts only on RAP-mortar bonds, strength:rap_pct and
+#: mortar:rap_pct move every content along exp(c x); the condition means tell them apart only with more
+#: conditions than the base (2) and the effect (1) have parameters. The earlier set (10/25/40 % × 3: three
+#: conditions, no spare one) did not name the planted interface:rap.
+RAP_SETS = {"five": ((0.0, 1), (10.0, 2), (20.0, 2), (30.0, 2), (40.0, 2)),
+            "old": ((10.0, 3), (25.0, 3), (40.0, 3))}
+RAP = tuple(r for r, _ in RAP_SETS["old"])  # (bench/itt_scaling.py reads _specimens(disks, 3): the old set)
 PLANT = {"stiffness": math.log(0.6), "strength": math.log(1.4), "rap_mortar_strength": math.log(0.4)}
 
 
-def _specimens(disks, replicates):
+def _specimens(disks, replicates=None, rap_set=None):
+    """(D, items): ``rap_set`` a key of RAP_SETS (contents with their replicates), else RAP × ``replicates``."""
     from dem2d.fixture import make_disc_specimen
 
     disk = 0.5
@@ -53,8 +62,9 @@ def _specimens(disks, replicates):
     D = round(2 * disk * math.sqrt(disks / 0.9069), 1)
     grain = (2.0, 6.0) if D >= 40 else (1.5, 3.5)
     items = []
-    for rap in RAP:
-        for k in range(replicates):
+    plan = RAP_SETS[rap_set] if rap_set else [(r, replicates) for r in RAP]
+    for rap, n in plan:
+        for k in range(n):
             items.append((f"r{rap:g}-{k}", make_disc_specimen(D, disk, rap_pct=rap, seed=300 + int(rap) + k,
                                                              grain_mm=grain, thickness_mm=50.0), {"rap_pct": rap}))
     return D, items
@@ -159,6 +169,9 @@ def main():
     ap.add_argument("--quick", action="store_true", help="a small version: ~400-disk specimens")
     ap.add_argument("--reference", choices=("nocache", "serial", "scaling", "none"), default="nocache")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--rap-set", choices=sorted(RAP_SETS), default="five",
+                    help="RAP contents x replicates of the 9 specimens (default five: 0/10/20/30/40 %% x 1/2/2/2/2; "
+                         "old: 10/25/40 %% x 3, the set before 2026-12-16 13:50)")
     a = ap.parse_args()
     disks = a.disks or (400 if a.quick else 3000)
 
@@ -168,14 +181,15 @@ def main():
     from diagnose.dem import Runner, make_itt_set, read_itt_curves
 
     load0 = os.getloadavg()
-    D, items = _specimens(disks, 3)
+    D, items = _specimens(disks, rap_set=a.rap_set)
     n_disks = [int(((s.phase >= 1) & (s.phase <= 3)).sum()) for _, s, _ in items]
     # dem2d's single-run rule (dem2d.itt.IttRun): max(20000, 500 x disks across), 0.5 mm disks
     dem2d_steps = int(max(20000, 500 * D / (2 * 0.5)))
     start = load_params()
     tmp = tempfile.TemporaryDirectory()
     out = {"diameter_mm": D, "disk_mm": 0.5, "n_disks": n_disks, "workers": a.workers, "cpu_count": os.cpu_count(),
-           "load_average_start": load0, "target_s": TARGET_S, "reference": a.reference, "quick": a.quick}
+           "load_average_start": load0, "target_s": TARGET_S, "reference": a.reference, "quick": a.quick,
+           "rap_set": a.rap_set, "specimens": [(sid, cd["rap_pct"]) for sid, _, cd in items]}
     log = None if a.quiet else (lambda s: print(f"  {s}", file=sys.stderr))
     t0 = time.perf_counter()
     cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True, dashboard_address=":0",

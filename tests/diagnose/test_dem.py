@@ -148,6 +148,22 @@ def test_refuses_unknown_effect(tmp_path, capsys, curves, spec_dir):
 
 
 # ------------------------------------------------------------------------------------------------ protocol
+def test_run_key_is_content_only(items, start):
+    """The cache key: specimen content + resolved parameters + settings; the specimen's path (``source``) is
+    not in it, the quasi-static scaling (a setting) is."""
+    from diagnose.dem.cache import run_key
+    from diagnose.dem.protocol import ITT, MeasuredSpecimen, specimen_hash
+
+    sid, spec, cd = items[0]
+    ms = MeasuredSpecimen(sid, np.array([0, 0.05, 0.08]), np.array([0, 1.0, 0.7]), cd, {}, "x", [2, 3, 4], spec,
+                          "/a/r0-0.npz", specimen_hash(spec))
+    st = ITT().settings(ms)
+    k = run_key(ms.spec_hash, start, st)
+    assert run_key(ms.spec_hash, start, {**st, "source": "/elsewhere/r0-0.npz"}) == k
+    assert run_key(ms.spec_hash, start, {**st, "itt_options": {"steps_to_reference": 10000}}) != k
+    assert run_key(specimen_hash(items[1][1]), start, st) != k
+
+
 def test_post_peak_displacements_closed_form():
     from diagnose.dem.protocol import post_peak_displacements
 
