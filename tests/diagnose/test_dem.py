@@ -26,19 +26,29 @@ from asphalt_dem.errors import InputError
 from _dem_sets import PLANT, RAP_LEVELS, _check_recovery, _make, items, null_set, runner, spec_dir, start  # noqa: F401  (fixtures)
 
 
-def test_calibration_recovers_planted_factors(null_set, spec_dir, start, runner):
+def test_calibration_recovers_planted_factors(null_set, spec_dir, start, runner, tmp_path):
     """From sheng2020 (the ladder's own start: these runs are the null diagnosis' base, taken from the cache)."""
+    import shutil
+
     from diagnose.dem import calibrate
 
     cal = calibrate(null_set, spec_dir, params=start, runner=runner)
     j = cal.to_json()
     zs = _check_recovery(j, PLANT, start)
     print(f"recovery z (SE units): {zs}; factors {j['factors']} +- {j['stderr']}; runs {runner.stats['runs']}")
-    # a rerun is free: every run comes from the cache, and the answer is the same
+    # the runs used the diagnosis' quasi-static scaling, reported with each run
+    from diagnose.dem.protocol import STEPS_MIN
+
+    assert {r["scaling"]["steps_per_1pct_diameter_travel"] for r in cal.fit.point.results} == {STEPS_MIN}  # 22 mm: the floor
+    # a rerun is free: every run comes from the cache, and the answer is the same — also with the specimens in
+    # another folder (the cache is keyed by content: specimen hash, resolved parameters, settings; not by path)
+    moved = tmp_path / "moved-specimens"
+    shutil.copytree(spec_dir, moved)
     before = dict(runner.stats)
-    again = calibrate(null_set, spec_dir, params=start, runner=runner).to_json()
-    assert runner.stats["runs"] == before["runs"]
-    assert again["factors"] == j["factors"]
+    for d in (spec_dir, moved):
+        again = calibrate(null_set, d, params=start, runner=runner).to_json()
+        assert runner.stats["runs"] == before["runs"], d
+        assert again["factors"] == j["factors"]
 
 
 def test_diagnose_null_set_names_nothing(null_set, spec_dir, start, runner):
@@ -139,6 +149,22 @@ def test_refuses_unknown_effect(tmp_path, capsys, curves, spec_dir):
 
 
 # ------------------------------------------------------------------------------------------------ protocol
+def test_run_key_is_content_only(items, start):
+    """The cache key: specimen content + resolved parameters + settings; the specimen's path (``source``) is
+    not in it, the quasi-static scaling (a setting) is."""
+    from diagnose.dem.cache import run_key
+    from diagnose.dem.protocol import ITT, MeasuredSpecimen, specimen_hash
+
+    sid, spec, cd = items[0]
+    ms = MeasuredSpecimen(sid, np.array([0, 0.05, 0.08]), np.array([0, 1.0, 0.7]), cd, {}, "x", [2, 3, 4], spec,
+                          "/a/r0-0.npz", specimen_hash(spec))
+    st = ITT().settings(ms)
+    k = run_key(ms.spec_hash, start, st)
+    assert run_key(ms.spec_hash, start, {**st, "source": "/elsewhere/r0-0.npz"}) == k
+    assert run_key(ms.spec_hash, start, {**st, "itt_options": {"steps_to_reference": 10000}}) != k
+    assert run_key(specimen_hash(items[1][1]), start, st) != k
+
+
 def test_post_peak_displacements_closed_form():
     from diagnose.dem.protocol import post_peak_displacements
 
@@ -182,6 +208,13 @@ def test_lab_to_dem_similarity_settings(items):
     assert st["thickness_mm"] == 62.0
     assert st["stop_fraction"] == pytest.approx(0.85 - 0.05)
     assert st["max_travel_fraction"] == pytest.approx(max(1.15 * 4.5, 6.0) / 150.0)
+    # the quasi-static scaling is a setting (part of the cache key): max(20000, 350 x disks across the diameter)
+    from dem2d.fixture import make_disc_specimen
+    from diagnose.dem.protocol import steps_to_reference
+
+    assert st["itt_options"]["steps_to_reference"] == 20000  # 22 disks across: the floor
+    assert steps_to_reference(make_disc_specimen(80.0, 0.5, grain_mm=(2.0, 6.0))) == 350 * 80
+    assert ITT({"steps_to_reference": 5000}).settings(ms)["itt_options"]["steps_to_reference"] == 5000  # a user's wins
 
 
 def test_diagnose_dem_cli_refuses_before_any_run(tmp_path, capsys, curves, spec_dir):
