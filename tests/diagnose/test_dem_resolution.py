@@ -18,7 +18,9 @@ F = np.array([0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 9.0, 8.0, 7.0, 6.0, 5.0])
 
 
 def _problem(n=4):
-    geo = SimpleNamespace(diameter_mm=22.0, thickness_mm=50.0)  # the DEM specimen's size is all settings read
+    # what the settings read of a DEM specimen: its size, and its disks' radii and phases (the quasi-static
+    # scaling counts the disks across the diameter)
+    geo = SimpleNamespace(diameter_mm=22.0, thickness_mm=50.0, r_mm=np.full(3, 0.5), phase=np.array([1, 2, 3]))
     ms = [MeasuredSpecimen(f"s{k}", D.copy(), F * (1.0 + 0.01 * k), {"rap_pct": 10.0 * (k // 2)},
                            {"diameter_mm": 22.0, "thickness_mm": 50.0, "rate_mm_min": 50.0}, "", [], geo)
           for k in range(n)]
