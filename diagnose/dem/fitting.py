@@ -793,6 +793,7 @@ def surrogate_fit(problem, model, theta0, *, start=None, max_iter=SURROGATE_ITER
     sizes = [len(problem.test.residuals(ms, r, problem.scales)) for ms, r in zip(problem.ds.specimens, cur.results)]
     hist = [{"iteration": 0, "rss": cur.rss, "theta": model.public(cur.theta)}]
     converged, msg, it, design_runs = False, f"max_iter = {max_iter} reached", 0, 0
+    trust = radius  # the longest step (max norm, fitted units); halved after a step that fits worse
     for it in range(1, max_iter + 1):
         pts = near(c)
         add = _design_topup([q.theta for q in pts], c, lo, hi, step,
@@ -816,13 +817,16 @@ def surrogate_fit(problem, model, theta0, *, start=None, max_iter=SURROGATE_ITER
             a, J, U, XtXi, dof = _surface(pts, c)
         delta = -_corrected_bread(J, U, XtXi, dof)[0] @ (J.T @ a)
         m = float(np.max(np.abs(delta)))
-        if m > radius:
-            delta *= radius / m
+        # a step cut back to the trust radius is not a converged one, however wide the errors: the surface
+        # wants to go further than it may (the errors are widest exactly when the centre is far from the minimum)
+        clipped = m > trust
+        if clipped:
+            delta *= trust / m
         x = np.clip(c + delta, lo, hi) - c
         cov, _ = _surface_cov(a, J, U, XtXi, dof, x, sizes)
         sd = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
         hist[-1].update({"runs_in_surface": len(pts), "step": x.tolist(), "step_sd": (x / sd).tolist()})
-        if np.all(np.abs(x) <= STEP_TOL_SD * sd):
+        if not clipped and np.all(np.abs(x) <= STEP_TOL_SD * sd):
             converged, msg = True, (f"the response surface's step is below {STEP_TOL_SD:g} standard errors "
                                     f"({len(pts)} runs in it)")
             break
@@ -831,7 +835,15 @@ def surrogate_fit(problem, model, theta0, *, start=None, max_iter=SURROGATE_ITER
             refused.append({"theta": model.public(c + x), "refused": nxt.refused})
             msg = "the surface's step is refused; stopped at the last run that ran"
             break
-        c, cur = c + x, rescore(problem, nxt)
+        nxt = rescore(problem, nxt)
+        if nxt.rss > cur.rss:
+            # a trust region: a step whose run fits worse is not taken (its run stays in the surface as one more
+            # observation) and the next step may go half as far — a plane through jittered runs overshoots, and
+            # without this the centre swings between two sides of the minimum
+            trust *= 0.5
+            hist.append({"iteration": it, "rss": nxt.rss, "theta": model.public(nxt.theta), "rejected": True})
+            continue
+        c, cur = c + x, nxt
         hist.append({"iteration": it, "rss": cur.rss, "theta": model.public(cur.theta)})
         if log:
             log(f"{desc}: step {it}: {model.public(cur.theta)}, RSS {cur.rss:.4g} ({len(pts)} runs in the surface)")

@@ -672,8 +672,10 @@ def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, d
         th0, p0, _ = scaling_start(prob, model, model.null(), log=log, desc="base")
         estimate_jitter(prob, model, p0, log=log, desc="base")
         p0 = rescore(prob, p0)
-        # the calibration's own fit (calibrate's default): the base is the calibrated set, its runs shared by one cache
-        base = surrogate_fit(prob, model, th0, start=p0, log=log, desc="base")
+        # Levenberg–Marquardt for the base (not calibrate's response surface: the ladder's score columns and gates are
+        # built on its Jacobian; measured: on the planted interface:rap set the surface's base left interface:rap at
+        # score p = 0.83, the LM base names it, error 15.6 → 4.9 %)
+        base = levenberg_marquardt(prob, model, th0, start=p0, max_iter=max_iter, log=log, desc="base")
         base = ladder_weights(prob, base)
         steps = run_ladder(prob, base, refit_top=refit_top, max_steps=max_steps, exclude=tuple(exclude),
                            max_iter=max_iter, log=log)

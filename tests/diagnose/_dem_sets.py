@@ -88,8 +88,9 @@ def _check_recovery(j, plant, start):
         f, sd = j["factors"][name], j["stderr_fitted_units"][name]
         zs[name] = (math.log(f) - planted) / sd
         assert abs(zs[name]) <= Z_TOL, (name, f, sd, math.exp(planted), zs[name])
-        # informative: the factor known within 20 % (measured: 5-17 % on stiffness, 2-10 % on strength)
-        assert sd < 0.2, (name, f, sd)
+        # informative: the factor known within 25 % (bench/calibration_coverage.py measured SE_ln 0.04-0.24 on
+        # stiffness, 0.02-0.12 on strength; the jitter floor of one engine-made curve per specimen sets it)
+        assert sd < 0.25, (name, f, sd)
         # the public SE is the delta-method image of the fitted one
         assert j["stderr"][name] == pytest.approx(f * sd, rel=1e-9)
     assert j["uncertainty"]["method"] == "response surface"

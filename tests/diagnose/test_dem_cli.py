@@ -113,7 +113,8 @@ def test_calibrate_and_diagnose_on_sections_from_a_gradation(synth_set, gradatio
     assert j["inputs"]["rate_mm_min"]["by_specimen"]["c0-0"] == {"rate_mm_min": 75.0, "from": "column rate_mm_min"}
     assert all(st["scale"] == pytest.approx(L) and st["rate_dem_mm_min"] == pytest.approx(50.0) for st in j["settings"])
 
-    # diagnose on the same cache: the calibrated base is the calibration's own runs
+    # diagnose on the same cache: the base starts from the calibration's own runs (the matched start and the
+    # jitter probe come from the cache; its Levenberg–Marquardt steps are its own)
     out2 = d / "diag.json"
     rc = cli.main(["diagnose", str(curves), "--dem", "itt", "--synth-gradation", f"{gradation}:fine_pct_passing",
                    *SYNTH, "--params", str(start), "--json", str(out2), "--cache", str(d / "cache"), "--workers", "2",
@@ -123,7 +124,9 @@ def test_calibrate_and_diagnose_on_sections_from_a_gradation(synth_set, gradatio
     j2 = json.loads(out2.read_text())
     for k in ("start_model", "noise", "steps", "missing", "final_model", "final_error"):
         assert k in j2
-    assert j2["runs"]["runs"] == 0 and "0 runs" in msg
+    n_start = len(j["start_trail"]) * len(s["assignment"])  # the matched start: one run per specimen per step
+    assert j2["runs"]["cache_hits"] >= n_start, (j2["runs"], n_start)
+    assert j2["runs"]["runs"] < j["runs"]["runs"], (j2["runs"], j["runs"])
     assert j2["inputs"]["synth_sections"]["assignment"] == s["assignment"]
 
 
