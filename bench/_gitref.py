@@ -28,8 +28,11 @@ def reference_package(commit, package, files, name):
             paths = []
             for f in files:
                 full = f"{package}/{f}"
-                paths += sorted(p for p in present if p.startswith(full) and p.endswith(".py")
-                                and "/" not in p[len(full):]) if f.endswith("/") else [full] * (full in present)
+                if f.endswith("/"):
+                    paths += sorted(p for p in present
+                                    if p.startswith(full) and p.endswith(".py") and "/" not in p[len(full):])
+                elif full in present:
+                    paths.append(full)
             for path in paths:
                 dest = pkg / path[len(package) + 1:]
                 dest.parent.mkdir(parents=True, exist_ok=True)
