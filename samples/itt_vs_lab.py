@@ -93,6 +93,25 @@ def binders(data, out):
     return res
 
 
+def energy_transfer(jobs, ref_gf, ratio):
+    """The jobs with each mortar-bearing class's fracture energy set to the calibration's (J/m²), at least this
+    lane's own snap-back minimum (× the effect's margin): G_f a material property carried from lane 1 STOA, where
+    the ``softening`` effect carries the ratio G_f / G_min and so lowers G_f where a lane's mortar is stiffer."""
+    from dataclasses import replace
+
+    out = []
+    for j in jobs:
+        p = json.loads(json.dumps(j.params))
+        for c, gf in ref_gf.items():
+            cl = p["classes"].get(c)
+            if cl is None or "fracture_energy_J_m2" not in cl:
+                continue
+            floor = float(cl["fracture_energy_J_m2"]) / ratio  # this lane's minimum × margin
+            cl["fracture_energy_J_m2"] = max(float(gf), floor)
+        out.append(replace(j, params=p))
+    return out
+
+
 def start_params(binder, factor=MORTAR_FACTOR0, strength=STRENGTH0, base=None, note="", soft=None):
     from dem2d.mortar import mortar_contacts, with_mortar
     from dem2d.params import load_params
@@ -310,6 +329,10 @@ def main(argv=None):
                     help="start of diagnose.dem's softening_ratio (G_f / snap-back minimum) in the softening step")
     ap.add_argument("--softening-strength", type=float, default=SOFT_STRENGTH0,
                     help="the softening step starts at the base's strength × this")
+    ap.add_argument("--softening-transfer", choices=("ratio", "energy"), default="ratio",
+                    help="how the calibrated softening reaches the predicted lanes: 'ratio' (the effect's G_f / "
+                         "snap-back minimum, the minimum recomputed per lane) or 'energy' (lane 1 STOA's G_f in "
+                         "J/m² per class, at least each lane's minimum)")
     ap.add_argument("--no-size-effect", action="store_true")
     ap.add_argument("--pav40", action=argparse.BooleanOptionalAction, default=False,
                     help="also run every LTOA row with the 40 h PAV binder (a sensitivity)")
@@ -453,13 +476,20 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
     theta = dict(zip(model.names, map(float, fit_theta)))
     rows, per_spec = [], {}
     setup = {}
+    # the calibrated fracture energy per mortar-bearing class (J/m², the first calibration specimen's run):
+    # what --softening-transfer energy carries to the predictions instead of the ratio to each lane's minimum
+    ref_gf = {c: float(v["fracture_energy_J_m2"]) for c, v in prob.jobs(model, fit_theta)[0].params["classes"].items()
+              if "fracture_energy_J_m2" in v}
     for key in conds:  # every condition's jobs first, so the cluster runs them side by side
         lane, ltoa = key
         dsk = ds if key == (1, 0) else dataset_for(curves_csv, secs, stats[key]["specimens"])
         b = bnd[(lane, PAV_FOR[ltoa])]
         st = start_params(b, note=f"lane {lane} {'LTOA (pav 20)' if ltoa else 'STOA (pav 0)'} binder → mortar", soft=soft)
         pk = Problem(dsk, st, runner, test=pooled_itt(dsk, ITT_OPTIONS))
-        setup[key] = (dsk, b, pk.jobs(model, fit_theta))
+        jobs = pk.jobs(model, fit_theta)
+        if key != (1, 0) and a.softening_transfer == "energy" and "softening_ratio" in model.names:
+            jobs = energy_transfer(jobs, ref_gf, math.exp(theta["softening_ratio"]))
+        setup[key] = (dsk, b, jobs)
     all_jobs = [j for key in conds for j in setup[key][2]]
     all_res = iter(run_lab_jobs(runner, all_jobs, f"{name}: predictions"))
     for key in conds:
@@ -475,6 +505,10 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
             row["model_plate_work_J_m2"] = e0["plate_work_J_m2"]
             row["energy_closure_pct"] = e0["closure_pct"]
             row["energy_from"] = f"{dsk.specimens[0].specimen}'s run, to its end ({e0['stop_reason']})"
+        row["softening_transfer"] = a.softening_transfer if "softening_ratio" in model.names else None
+        row["fracture_energy_by_class_J_m2"] = {c: float(v["fracture_energy_J_m2"])
+                                                for c, v in jobs[0].params["classes"].items()
+                                                if "fracture_energy_J_m2" in v} if jobs else {}
         row.update({"lane": lane, "ltoa": ltoa, "role": "calibration" if key == (1, 0) else "prediction",
                     "scatter_peak_load_pct": stats[key]["scatter_peak_load_pct"], "n_specimens": len(ids),
                     "measured_peak_load_kN": float(np.mean([lab_by_id[i]["peak_kN"] for i in ids])),
