@@ -378,18 +378,29 @@ def _find_outline(image, mode="auto"):
         if mode == "rect":
             return full_frame(image.shape, "full-frame (no background around the specimen)"), None
         return None, why
-    dist = cv2.medianBlur(dist.astype(np.float32), 5)
+    dist0 = dist.astype(np.float32)
+    dist = cv2.medianBlur(dist0, 5)
     k = max(3, int(0.01 * min(rows, cols)) | 1)
     ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
     why = "no object stands out from the background"
     best = None
     thr1 = max(6.0 * sig, 0.04)
-    thrs = [thr1]
+    thrs = [(thr1, dist)]
     t_otsu = _otsu(dist[::2, ::2].ravel())
     if t_otsu > 0.5 * thr1 and abs(t_otsu - thr1) > 0.01:
-        thrs.append(t_otsu)
-    for thr in thrs:
-        fg = (dist > thr).astype(np.uint8)
+        thrs.append((t_otsu, dist))
+    # a dark specimen on a dark, textured background (dark mastic on black cloth): the pixel noise of
+    # the background hides a contrast that the local mean shows; third try on the distance averaged
+    # over a few pixels, split 6 robust deviations above the border's level (of that averaged map)
+    sm = cv2.GaussianBlur(dist0, (0, 0), max(1.5, 0.004 * min(rows, cols)))
+    rr_b, cc_b = _border_band(rows, cols, max(2, int(0.01 * min(rows, cols))))
+    bv = sm[rr_b, cc_b]
+    bmed = float(np.median(bv))
+    thr_s = max(bmed + 6.0 * 1.4826 * float(np.median(np.abs(bv - bmed))), 0.02)
+    if thr_s < 0.8 * thr1:
+        thrs.append((thr_s, sm))
+    for thr, dmap in thrs:
+        fg = (dmap > thr).astype(np.uint8)
         fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, ker)
         fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, ker)
         blob = _largest_blob(fg)

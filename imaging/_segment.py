@@ -72,6 +72,16 @@ class SegmentParams:
     separation: str = "auto"      # touching stones: 'concavity' (contacts where the mask is notched), 'neck', or
     #                               'auto': concavity when stones cover > 70 % of the specimen, else neck
     concavity: float = 0.6        # ... notch level of a contact (imaging._grains.CONCAVITY for masks: 0.55)
+    dark_voids: bool = True       # dark-aggregate images: near-black holes ringed by mortar are voids (a scan's voids
+    #                               are dark however the aggregates are shown), not the brightest "stones"
+    dark_void_ratio: float = 0.15  # ... below this fraction of the mortar's raw grey level
+    off_tone: bool = True         # stones on the other side of the mortar tone (a black basalt in a photo,
+    #                               a white quartzite in a dark-aggregate scan) are found as large compact regions
+    off_tone_ratio: float = 0.8   # ... below this fraction of the mortar level (stones-bright scale)
+    off_tone_mm2: float = 3.0     # ... of at least this area after an opening of off_tone_open_mm
+    off_tone_open_mm: float = 0.35
+    off_tone_min_level: float = 0.3  # ... whose median is above this (darker regions are voids), unless the
+    #                                  image's voids are dark on the other side (a scan: dark_voids found)
     size_prior: object = "auto"   # dense packings: split merged-looking pieces by the typical stone area
     #                               (imaging._dense); 'auto': where the stones cover >= 83 %, True, False
 
@@ -327,6 +337,106 @@ def _grow_labels(seed, allowed, steps):
     return out
 
 
+def _round_pieces(lab, st, ok):
+    """Which of the pieces ``ok`` (bool per label of ``lab``, ``st`` its connectedComponentsWithStats) are round — solidity >= 0.85 and circularity
+    4 pi A / P^2 >= 0.5, judged on pieces of 20 px or more (smaller ones keep ``ok``) —, and the area
+    of the round ones and of all tested ones. Holes are round (gas bubbles); the black pieces of
+    stones that a contrast stretch clipped (an inverted photo's brightest stones) are angular and
+    ragged (measured on imaging.synth's inverted scan: median solidity 0.78, circularity 0.29,
+    against 0.96 / 0.81 for the holes of tests/imaging/realistic.py)."""
+    ok = np.asarray(ok, bool).copy()
+    area = st[:, 4].astype(np.float64)
+    tested = ok & (area >= 20)
+    tested[0] = False
+    for k in np.flatnonzero(tested):
+        x, y, w, h = st[k, 0], st[k, 1], st[k, 2], st[k, 3]
+        cs, _ = cv2.findContours((lab[y:y + h, x:x + w] == k).astype(np.uint8), cv2.RETR_EXTERNAL,
+                                 cv2.CHAIN_APPROX_NONE)
+        c = max(cs, key=cv2.contourArea)
+        a, per, hull = cv2.contourArea(c), cv2.arcLength(c, True), cv2.contourArea(cv2.convexHull(c))
+        ok[k] = a >= 0.85 * max(hull, 1.0) and 4.0 * np.pi * a >= 0.5 * max(per * per, 1.0)
+    ok[0] = False
+    return ok, float(area[ok & tested].sum()), float(area[tested].sum()), int(np.count_nonzero(ok & tested))
+
+
+def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
+    """Voids of a dark-aggregate image that are near-black holes (a scan, a processed section): pixels
+    below ``dark_void_ratio`` × the mortar's raw grey level, in pieces of at least ``min_void_mm2``
+    whose ring (1.5–4.5 px outside) is mortar on the stones-bright scale ``g`` (at least 35 % of it below
+    halfway to the stone split ``t_agg``) — a stone's own black pixels (clipped by a contrast stretch) are ringed by
+    stone. Grown two pixels into the soft edge (below the void/mortar midpoint). None when such holes
+    make less than 0.2 % of the specimen or less than half the area of the black pieces ringed by mortar,
+    or when fewer of them are round than of ``other_voids`` (the voids found on the stones-bright
+    scale) — the voids are then on the other side (an inverted photo)."""
+    mort = mask & (g > 0.85) & (g < 1.15) & ~stone
+    if np.count_nonzero(mort) < 100:
+        return None
+    m_raw = float(np.median(raw[mort]))
+    cand = mask & (raw < p.dark_void_ratio * m_raw)
+    cand = _remove_small(cand, max(2, p.min_void_mm2 / pixel_mm ** 2))
+    n, lab, st, _ = cv2.connectedComponentsWithStats(cand.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return None
+    dist, near = nearest_label(lab)
+    ring = mask & (dist >= 1.5) & (dist <= 4.5) & ~cand
+    rl = np.where(ring, near, 0)
+    n_ring = np.bincount(rl.ravel(), minlength=n)
+    n_mort = np.bincount(rl[g < 1.0 + 0.5 * (t_agg - 1.0)], minlength=n)
+    # a hole beside a stone still has mortar round a good part of it
+    ok = (n_ring >= 4) & (n_mort >= 0.35 * n_ring)
+    ok[0] = False
+    # holes are round, the clipped black pieces of stones are not (see _round_pieces)
+    ok, round_area, tested_area, n_round = _round_pieces(lab, st, ok)
+    core = ok[lab]
+    # an image with dark holes: most of the black pieces are round, they make 0.2 % of the specimen, and
+    # there are more round ones than round voids on the stones-bright scale (an inverted photo's voids;
+    # measured: 55-95 against 17-26 on the realistic scans, 11 against 138 on imaging.synth's inverted scan)
+    if round_area < 0.002 * np.count_nonzero(mask) or round_area < 0.5 * tested_area:
+        return None
+    if other_voids is not None:
+        n2, lab2, st2, _ = cv2.connectedComponentsWithStats(other_voids.astype(np.uint8), connectivity=8)
+        n_round2 = _round_pieces(lab2, st2, np.ones(n2, bool))[3]
+        if n_round2 >= n_round:
+            return None
+    mid = 0.5 * (p.dark_void_ratio + 1.0) * m_raw
+    void = _grow_labels(core.astype(np.int32), mask & (raw < mid), 2) > 0
+    return void
+
+
+def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
+    """Stones on the other side of the mortar tone (stones-bright scale ``g``, mortar 1): a black basalt
+    in a photo of light stones, a white quartzite in a scan of dark stones. Regions below
+    ``off_tone_ratio`` that survive an opening of ``off_tone_open_mm`` (a binder film, a void's soft
+    rim, saw marks are thinner) and measure at least ``off_tone_mm2``; their median must lie above
+    ``off_tone_min_level`` (darker regions are voids) unless the image's voids were found elsewhere
+    (``voids_elsewhere``: the near-black holes of a scan). Returns (mask, count)."""
+    low = mask & ~stone & (g < p.off_tone_ratio)
+    if not voids_elsewhere:
+        low &= ~void | (g >= p.off_tone_min_level)
+    else:
+        low &= ~void
+    r = p.off_tone_open_mm / pixel_mm
+    if r >= 0.75:
+        low = cv2.morphologyEx(low.astype(np.uint8), cv2.MORPH_OPEN, _disk(r)).astype(bool)
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(low.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return np.zeros(mask.shape, bool), 0
+    big = stats[:, cv2.CC_STAT_AREA] >= p.off_tone_mm2 / pixel_mm ** 2
+    big[0] = False
+    if not big.any():
+        return np.zeros(mask.shape, bool), 0
+    # the region's own void pixels (the dark mineral grains of a black stone) belong to it
+    lab = np.where(big[lab], lab, 0)
+    med = label_medians(g, lab, n - 1, 0.0, 3.0)
+    keep = big & (np.nan_to_num(med, nan=0.0) >= (0.0 if voids_elsewhere else p.off_tone_min_level))
+    keep[0] = False
+    out = keep[lab]
+    if out.any():
+        # close the pinholes the threshold left (a sparkle, a mineral grain) inside each region
+        out = _fill_small_holes(out, p.hole_mm2 / pixel_mm ** 2, mask)
+    return out, int(np.count_nonzero(keep))
+
+
 RAP_MODES = ("default", "auto", "none")
 
 
@@ -415,6 +525,7 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
         # from their inner neighbours at the end (the image border itself is not an edge)
         mask = cv2.erode(full_mask.astype(np.uint8), _disk(p.edge_band_px)) > 0
     grey = to_grey(np.asarray(image, np.float32))
+    raw = grey
     info = {}
     tone = decide_tone(grey, mask) if aggregate_tone == "auto" else aggregate_tone
     info["aggregate_tone"] = tone + (" (auto)" if aggregate_tone == "auto" else "")
@@ -467,6 +578,17 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
     # the blurred void edge joins the void; grown two pixels at most so it cannot run along a film
     void = _grow_labels(core.astype(np.int32), mask & (g0 < mid_vm) & ~stone, 2) > 0
     void = _remove_small(void, max(2, p.min_void_mm2 / pixel_mm ** 2))
+    dark_void = None
+    if tone == "dark" and p.dark_voids:
+        dark_void = _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=void)
+        if dark_void is not None:
+            # the voids are the near-black holes: what is dark on the stones-bright scale is not a void
+            # here but mortar or a stone lighter than the mortar (found below); the holes are no stones
+            void = dark_void
+            stone &= ~cv2.dilate(void.astype(np.uint8), _disk(2)).astype(bool)
+            stone = _remove_small(stone, max(3, p.min_stone_mm2 / pixel_mm ** 2), edge_of=mask)
+    info["void_side"] = ("dark holes in a dark-aggregate image" if dark_void is not None else
+                         "darker than the mortar on the stones-bright scale")
     # --- grains of stone; RAP test on the ring just outside each (dark binder-film rim)
     if p.refine_edges:
         # each stone's edge at a fixed fraction (edge_frac) of the way from the mortar (1) to its own
@@ -491,6 +613,12 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
             stone = _remove_small(stone, max(3, p.min_stone_mm2 / pixel_mm ** 2), edge_of=mask)
             stone = _fill_small_holes(stone, p.hole_mm2 / pixel_mm ** 2, mask)
             void &= ~stone
+    if p.off_tone:
+        off = _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=dark_void is not None)
+        info["n_off_tone_stones"] = int(off[1])
+        if off[1]:
+            stone = stone | off[0]
+            void &= ~off[0]
     # a piece smaller than the smallest stone kept, touching another stone, is a fragment of it
     frag_px = max(30, p.min_stone_mm2 / pixel_mm ** 2)
     scores = {}
