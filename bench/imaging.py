@@ -2,7 +2,7 @@
 the hard photos of issue #13 and dense packings.
 
     python bench/imaging.py [--json OUT.json] [--repeat 3] [--seeds 5] [--dense-seeds 8] [--reference-tree DIR]
-                            [--speed-only | --dense-only]
+                            [--realistic-seeds 3] [--speed-only | --dense-only | --realistic-only]
 
 Speed: a synthetic 100 mm core photographed at 2400 × 2400 px (pixel 0.045 mm) goes to a specimen
 (disk radius 0.25 mm); each stage's wall time is the best of ``--repeat`` runs, with the process CPU
@@ -17,7 +17,9 @@ issue's targets are printed beside each column.
 
 Hard photos (issue #13): discs cut by the frame, black / dark / uneven backgrounds, processed grey and
 inverted scans (``imaging.synth.cut_by_frame``, ``with_background``, ``scan_like``), scored inside the
-true disc, with plain Otsu beside the scans. Dense packings: the grain count from the aggregate mask
+true disc, with plain Otsu beside the scans. Realistic images: an independent generator
+(tests/imaging/realistic.py) of cut-core photos and processed scans, the reference tree's result on
+the same images beside (before/after). Dense packings: the grain count from the aggregate mask
 on ``imaging.synth.make_mosaic`` and on an independent generator (tests/imaging/indep.py), coverage ×
 seed × generator, with the same separation without its area rule and without its size prior beside
 it, and with ``--reference-tree`` the other checkout's count on the same masks (before/after). The
@@ -206,6 +208,105 @@ def hard():
     return out, ok
 
 
+_REAL_REF_CODE = r"""
+import json, sys
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+from imaging import process_image
+z = np.load(sys.argv[2])
+out = {}
+for k in sorted(z.files, key=int):
+    try:
+        r = process_image(z[k], diameter_mm=100.0, disk_mm=0.3)
+        out[k] = {"pixel_mm": r.pixel_mm, "labels": r.labels.tolist()}
+    except Exception as e:  # noqa: BLE001
+        out[k] = {"error": str(e)[:200]}
+print(json.dumps(out))
+"""
+
+
+def _realistic_scores(core, labels, pixel_mm):
+    from imaging.validate import iou
+
+    inside = core.labels > 0
+    return {"iou_aggregate": iou(np.isin(labels, (2, 3)) & inside, core.labels == 2),
+            "iou_void": iou((labels == 4) & inside, core.labels == 4),
+            "rap_pct": 100.0 * np.count_nonzero((labels == 3) & inside) / np.count_nonzero(inside),
+            "pixel_err_pct": 100.0 * (pixel_mm - core.pixel_mm) / core.pixel_mm}
+
+
+def realistic(seeds=(1, 2, 3), ref_tree=None):
+    """Issue #13's class of real images, drawn by an independent generator (tests/imaging/realistic.py,
+    nothing from imaging.synth): processed grey scans (dark stones on bright mortar, black holes,
+    black outside, the disc touching or cut by the frame on two sides), colour photos on an uneven
+    table and on black cloth (cut on one and two sides), a camera-grey photo on white paper; stones of
+    varied tone (dull ones, a few on the other side of the mortar), granite speckle, veins, sand
+    speckle in the mortar, soft voids, saw marks, vignetting, blur, JPEG. Scored inside the true disc:
+    aggregate IoU, against plain Otsu (the issue's baseline), void IoU, RAP share (there is none),
+    pixel size from --diameter-mm 100; with ``ref_tree`` the other checkout on the same images (before)."""
+    import subprocess
+    import tempfile
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "imaging"))
+    from realistic import VARIANTS, otsu_iou_inside, realistic_core  # noqa: E402
+
+    cores = [(v, s, realistic_core(v, s)) for v in VARIANTS for s in seeds]
+    ref = None
+    if ref_tree:
+        with tempfile.TemporaryDirectory() as d:
+            f = Path(d) / "real.npz"
+            np.savez_compressed(f, **{str(i): c[2].image for i, c in enumerate(cores)})
+            r = subprocess.run([sys.executable, "-c", _REAL_REF_CODE, str(ref_tree), str(f)], capture_output=True,
+                               text=True, cwd=str(ref_tree))
+        if r.returncode == 0:
+            ref = json.loads(r.stdout.strip().splitlines()[-1])
+        else:
+            print(f"reference tree {ref_tree}: {(r.stderr.strip().splitlines() or ['failed'])[-1]}")
+    rows = []
+    print(f"\nrealistic images (tests/imaging/realistic.py, independent of imaging.synth; 100 mm, 0.125 mm/px, "
+          f"--diameter-mm 100; seeds {list(seeds)}; scored inside the true disc; no RAP in the truth)")
+    hdr = f"{'variant':22s} {'seed':>4s} {'visible':>7s} {'pixel %':>8s} {'IoU agg':>7s} {'Otsu':>6s} {'void':>6s} {'RAP %':>6s}"
+    print(hdr + ("   before: IoU agg / pixel % / RAP %" if ref else ""))
+    for i, (v, s, c) in enumerate(cores):
+        row = {"variant": v, "seed": s, "visible_truth": c.visible_fraction, "iou_otsu": otsu_iou_inside(c)}
+        try:
+            res = process_image(c.image, diameter_mm=100.0, disk_mm=0.3)
+            row.update(_realistic_scores(c, res.labels, res.pixel_mm), visible=res.outline.visible_fraction,
+                       outline=res.outline.kind)
+        except Exception as e:  # noqa: BLE001 - a failed case is a row of the table
+            row["error"] = str(e)[:200]
+        if ref:
+            rr = ref[str(i)]
+            row["before"] = ({"error": rr["error"]} if "error" in rr else
+                             _realistic_scores(c, np.asarray(rr["labels"], np.uint8), rr["pixel_mm"]))
+        rows.append(row)
+        b = row.get("before")
+        btxt = ("" if b is None else ("   FAILED (outline)" if "error" in b else
+                f"   {b['iou_aggregate']:.3f} / {b['pixel_err_pct']:+.3f} / {b['rap_pct']:.2f}"))
+        if "error" in row:
+            print(f"{v:22s} {s:4d} FAILED: {row['error'][:90]}" + btxt)
+        else:
+            print(f"{v:22s} {s:4d} {row['visible']:7.3f} {row['pixel_err_pct']:+8.3f} {row['iou_aggregate']:7.3f} "
+                  f"{row['iou_otsu']:6.3f} {row['iou_void']:6.3f} {row['rap_pct']:6.2f}" + btxt)
+    print(f"{'variant (mean over seeds)':22s} {'':4s} {'':7s} {'|pix| max':>8s} {'IoU agg':>7s} {'Otsu':>6s} {'void':>6s} {'RAP %':>6s}"
+          + ("   before: IoU agg (failed)" if ref else ""))
+    for v in VARIANTS:
+        rs = [r for r in rows if r["variant"] == v and "error" not in r]
+        bs = [r["before"] for r in rows if r["variant"] == v and "before" in r]
+        if not rs:
+            continue
+        btxt = ""
+        if bs:
+            ok_b = [b for b in bs if "error" not in b]
+            btxt = (f"   {np.mean([b['iou_aggregate'] for b in ok_b]):.3f}" if ok_b else "   -") + \
+                f" ({len(bs) - len(ok_b)} failed)"
+        print(f"{v:22s} {'':4s} {'':7s} {max(abs(r['pixel_err_pct']) for r in rs):8.3f} "
+              f"{np.mean([r['iou_aggregate'] for r in rs]):7.3f} {np.mean([r['iou_otsu'] for r in rs]):6.3f} "
+              f"{np.mean([r['iou_void'] for r in rs]):6.3f} {max(r['rap_pct'] for r in rs):6.2f}" + btxt
+              + f"  ({len(rs)}/{len([r for r in rows if r['variant'] == v])} ran)")
+    return rows
+
+
 _DENSE_REF_CODE = r"""
 import json, sys
 sys.path.insert(0, sys.argv[1])
@@ -324,7 +425,15 @@ def main(argv=None):
     ap.add_argument("--speed-only", action="store_true", help="only the speed section")
     ap.add_argument("--dense-only", action="store_true", help="only the dense-packing section")
     ap.add_argument("--dense-seeds", type=int, default=8, help="seeds 1..N per dense packing (default 8)")
+    ap.add_argument("--realistic-only", action="store_true",
+                    help="only the realistic-image section (tests/imaging/realistic.py)")
+    ap.add_argument("--realistic-seeds", type=int, default=3, help="seeds 1..N per realistic variant (default 3)")
     a = ap.parse_args(argv)
+    if a.realistic_only:
+        rows = realistic(tuple(range(1, a.realistic_seeds + 1)), a.reference_tree)
+        if a.json:
+            Path(a.json).write_text(json.dumps({"realistic": rows}, indent=2, default=float) + "\n")
+        return 0
     if a.dense_only:
         rows, ok = dense(tuple(range(1, a.dense_seeds + 1)), a.reference_tree)
         if a.json:
@@ -372,12 +481,14 @@ def main(argv=None):
     print(("all targets met" if ok else "SOME TARGETS MISSED") + f" on the {a.seeds} default sections "
           "(the touch 30 % row is a stress case, not judged)")
     hard_rows, hard_ok = hard()
+    real_rows = realistic(tuple(range(1, a.realistic_seeds + 1)), a.reference_tree)
     dense_rows, dense_ok = dense(tuple(range(1, a.dense_seeds + 1)), a.reference_tree)
     print(f"\nhard photos: {'all targets met' if hard_ok else 'SOME TARGETS MISSED'}; dense packings: "
           f"{'all targets met' if dense_ok else 'SOME TARGETS MISSED'}")
     ok = ok and hard_ok and dense_ok
     if a.json:
-        Path(a.json).write_text(json.dumps({"speed": rows, "accuracy": acc, "hard": hard_rows, "dense": dense_rows,
+        Path(a.json).write_text(json.dumps({"speed": rows, "accuracy": acc, "hard": hard_rows, "realistic": real_rows,
+                                            "dense": dense_rows,
                                             "targets": TARGETS, "all_met": ok},
                                            indent=2, default=float) + "\n")
     return 0 if ok else 1

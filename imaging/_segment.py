@@ -362,7 +362,7 @@ def _round_pieces(lab, st, ok):
 def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     """Voids of a dark-aggregate image that are near-black holes (a scan, a processed section): pixels
     below ``dark_void_ratio`` × the mortar's raw grey level, in pieces of at least ``min_void_mm2``
-    whose ring (1.5–4.5 px outside) is mortar on the stones-bright scale ``g`` (at least 35 % of it below
+    whose ring (3.5–7.5 px outside) is mortar on the stones-bright scale ``g`` (at least 35 % of it below
     halfway to the stone split ``t_agg``) — a stone's own black pixels (clipped by a contrast stretch) are ringed by
     stone. Grown two pixels into the soft edge (below the void/mortar midpoint). None when such holes
     make less than 0.2 % of the specimen or less than half the area of the black pieces ringed by mortar,
@@ -378,7 +378,7 @@ def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     if n <= 1:
         return None
     dist, near = nearest_label(lab)
-    ring = mask & (dist >= 1.5) & (dist <= 4.5) & ~cand
+    ring = mask & (dist >= 3.5) & (dist <= 7.5) & ~cand  # beyond the soft edge (blur, a bevelled rim)
     rl = np.where(ring, near, 0)
     n_ring = np.bincount(rl.ravel(), minlength=n)
     n_mort = np.bincount(rl[g < 1.0 + 0.5 * (t_agg - 1.0)], minlength=n)
@@ -386,8 +386,7 @@ def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     ok = (n_ring >= 4) & (n_mort >= 0.35 * n_ring)
     ok[0] = False
     # holes are round, the clipped black pieces of stones are not (see _round_pieces)
-    ok, round_area, tested_area, n_round = _round_pieces(lab, st, ok)
-    core = ok[lab]
+    is_round, round_area, tested_area, n_round = _round_pieces(lab, st, ok)
     # an image with dark holes: most of the black pieces are round, they make 0.2 % of the specimen, and
     # there are more round ones than round voids on the stones-bright scale (an inverted photo's voids;
     # measured: 55-95 against 17-26 on the realistic scans, 11 against 138 on imaging.synth's inverted scan)
@@ -398,6 +397,9 @@ def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
         n_round2 = _round_pieces(lab2, st2, np.ones(n2, bool))[3]
         if n_round2 >= n_round:
             return None
+    # the image has dark holes: every black piece ringed by mortar is one (also two merged holes, a
+    # ragged one); the roundness only decided which side the voids are on
+    core = ok[lab]
     mid = 0.5 * (p.dark_void_ratio + 1.0) * m_raw
     void = _grow_labels(core.astype(np.int32), mask & (raw < mid), 2) > 0
     return void
