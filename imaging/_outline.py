@@ -391,10 +391,12 @@ def _find_outline(image, mode="auto"):
         thrs.append((t_otsu, dist))
     # a dark specimen on a dark, textured background (dark mastic on black cloth): the pixel noise of
     # the background hides a contrast that the local mean shows; third try on the distance averaged
-    # over a few pixels, split 6 robust deviations above the border's level (of that averaged map)
+    # over a few pixels, split 6 robust deviations above the level (on that averaged map) of the border
+    # pixels that fit the background
     sm = cv2.GaussianBlur(dist0, (0, 0), max(1.5, 0.004 * min(rows, cols)))
     rr_b, cc_b = _border_band(rows, cols, max(2, int(0.01 * min(rows, cols))))
-    bv = sm[rr_b, cc_b]
+    fit_bg = dist0[rr_b, cc_b] < max(3.0 * sig, 0.02)  # the border pixels that fit the background
+    bv = sm[rr_b, cc_b][fit_bg] if np.count_nonzero(fit_bg) >= 50 else sm[rr_b, cc_b]
     bmed = float(np.median(bv))
     thr_s = max(bmed + 6.0 * 1.4826 * float(np.median(np.abs(bv - bmed))), 0.02)
     if thr_s < 0.8 * thr1:
@@ -407,8 +409,10 @@ def _find_outline(image, mode="auto"):
         if blob is None or blob.sum() < 0.15 * rows * cols:
             # nothing large stands out: the "background" is the specimen's own matrix (a slab filling
             # the frame) or the specimen is too small to work on
-            why = ("the image border is not a uniform background (what matches along the border is also inside, "
-                   "and nothing large stands out from it: the specimen may fill the frame)")
+            frac = 0.0 if blob is None else float(blob.sum()) / (rows * cols)
+            why = (f"nothing large stands out from the border's background (the largest object differing from it by "
+                   f"more than {thr:.3f} covers {100 * frac:.0f} % of the image, less than 15 %): the specimen fills "
+                   f"the frame, or it is about as dark or light as what it lies on")
             if mode == "rect":
                 return full_frame(image.shape, "full-frame (no background around the specimen)"), None
             continue

@@ -362,9 +362,9 @@ def _round_pieces(lab, st, ok):
 def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     """Voids of a dark-aggregate image that are near-black holes (a scan, a processed section): pixels
     below ``dark_void_ratio`` × the mortar's raw grey level, in pieces of at least ``min_void_mm2``
-    whose ring (3.5–7.5 px outside) is mortar on the stones-bright scale ``g`` (at least 35 % of it below
+    whose median is below half that level, whose ring (3.5–7.5 px outside) is mortar on the stones-bright scale ``g`` (at least 35 % of it below
     halfway to the stone split ``t_agg``) — a stone's own black pixels (clipped by a contrast stretch) are ringed by
-    stone. Grown two pixels into the soft edge (below the void/mortar midpoint). None when such holes
+    stone. Grown two pixels into the soft edge (below twice ``dark_void_ratio``). None when such holes
     make less than 0.2 % of the specimen or less than half the area of the black pieces ringed by mortar,
     or when fewer of them are round than of ``other_voids`` (the voids found on the stones-bright
     scale) — the voids are then on the other side (an inverted photo)."""
@@ -382,8 +382,10 @@ def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     rl = np.where(ring, near, 0)
     n_ring = np.bincount(rl.ravel(), minlength=n)
     n_mort = np.bincount(rl[g < 1.0 + 0.5 * (t_agg - 1.0)], minlength=n)
-    # a hole beside a stone still has mortar round a good part of it
-    ok = (n_ring >= 4) & (n_mort >= 0.35 * n_ring)
+    # a hole beside a stone still has mortar round a good part of it; a hole is black through (its
+    # median below half the candidate level), the dark minerals of a dark stone only dip below it
+    med = label_medians(raw, lab, n - 1, 0.0, 1.0)
+    ok = (n_ring >= 4) & (n_mort >= 0.35 * n_ring) & (np.nan_to_num(med, nan=1.0) < 0.5 * p.dark_void_ratio * m_raw)
     ok[0] = False
     # holes are round, the clipped black pieces of stones are not (see _round_pieces)
     is_round, round_area, tested_area, n_round = _round_pieces(lab, st, ok)
@@ -400,8 +402,9 @@ def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     # the image has dark holes: every black piece ringed by mortar is one (also two merged holes, a
     # ragged one); the roundness only decided which side the voids are on
     core = ok[lab]
-    mid = 0.5 * (p.dark_void_ratio + 1.0) * m_raw
-    void = _grow_labels(core.astype(np.int32), mask & (raw < mid), 2) > 0
+    # the soft edge joins the hole up to twice its level (not the midpoint to the mortar: a dark stone
+    # beside a hole lies below that midpoint)
+    void = _grow_labels(core.astype(np.int32), mask & (raw < 2.0 * p.dark_void_ratio * m_raw), 2) > 0
     return void
 
 
@@ -587,7 +590,7 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
             # the voids are the near-black holes: what is dark on the stones-bright scale is not a void
             # here but mortar or a stone lighter than the mortar (found below); the holes are no stones
             void = dark_void
-            stone &= ~cv2.dilate(void.astype(np.uint8), _disk(2)).astype(bool)
+            stone &= ~cv2.dilate(void.astype(np.uint8), _disk(2)).astype(bool)  # and their soft rims
             stone = _remove_small(stone, max(3, p.min_stone_mm2 / pixel_mm ** 2), edge_of=mask)
     info["void_side"] = ("dark holes in a dark-aggregate image" if dark_void is not None else
                          "darker than the mortar on the stones-bright scale")

@@ -1,0 +1,95 @@
+"""Issue #13 on the class of real images: sections drawn by tests/imaging/realistic.py (independent of
+imaging.synth: angular stones of varied tone and texture, stones on the other side of the mortar
+tone, sand speckle, soft voids, saw marks, vignetting, JPEG, discs cut by the frame on two sides) and
+by conftest.disc_photo. Small images (0.25 mm/px) to keep the time down; the full-size table is in
+bench/imaging.py (--realistic-only)."""
+import cv2
+import numpy as np
+import pytest
+
+from imaging import process_image
+from imaging.validate import iou
+
+from conftest import disc_photo
+from realistic import otsu_iou_inside, realistic_core
+
+PX = 0.25
+
+
+@pytest.fixture(scope="module")
+def cores():
+    cache = {}
+
+    def get(variant, seed=1):
+        if (variant, seed) not in cache:
+            c = realistic_core(variant, seed, pixel_mm=PX)
+            cache[variant, seed] = c, process_image(c.image, diameter_mm=100.0, disk_mm=0.5)
+        return cache[variant, seed]
+
+    return get
+
+
+def _agg_iou(res, core):
+    inside = core.labels > 0
+    return iou(np.isin(res.labels, (2, 3)) & inside, core.labels == 2)
+
+
+def test_scan_with_black_holes_cut_on_two_sides(cores):
+    # the issue's real case, harder: a processed grey scan (dark stones on bright mortar, black
+    # outside), voids as black round holes, the disc cut by the top and the left edge of the frame.
+    # Before: the holes (the brightest pixels once the tones are flipped) were taken for stones.
+    core, res = cores("scan-cut-corner")
+    o = res.outline
+    assert o.kind == "circle" and abs(res.pixel_mm - PX) / PX <= 0.02
+    assert abs(o.visible_fraction - core.visible_fraction) < 0.01 and o.arc_fraction < 0.9
+    assert res.segmentation["void_side"].startswith("dark holes")
+    inside = core.labels > 0
+    assert iou((res.labels == 4) & inside, core.labels == 4) >= 0.25        # 0 before
+    deep = cv2.erode((core.labels == 2).astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+    assert np.mean(res.labels[deep] == 4) <= 0.02  # stone interiors are not holes
+    a, ot = _agg_iou(res, core), otsu_iou_inside(core)
+    assert a >= 0.72 and a >= ot + 0.1, (a, ot)
+    assert np.count_nonzero(res.labels == 3) == 0 and res.summary()["rap"]["classified"] is False
+
+
+def test_stones_on_the_other_side_of_the_mortar_tone(cores):
+    # black basalt in a photo of light stones on dark mastic: darker than the mortar, lighter than the
+    # voids. Before: called void or mortar; now found as large compact regions.
+    core, res = cores("photo-black-cut-2")
+    g = cv2.cvtColor(core.image, cv2.COLOR_RGB2GRAY)
+    mortar = float(np.median(g[core.labels == 1]))
+    n, lab = cv2.connectedComponents((core.labels == 2).astype(np.uint8), connectivity=4)
+    med = np.array([np.median(g[lab == k]) if np.count_nonzero(lab == k) >= 40 else 255 for k in range(n)])
+    ids = np.flatnonzero(med < 0.75 * mortar)
+    dark = np.isin(lab, ids[ids > 0])
+    assert dark.sum() > 500  # the precondition: such stones are there
+    found = np.isin(res.labels, (2, 3))
+    assert found[dark].mean() >= 0.5, found[dark].mean()
+    assert res.segmentation["n_off_tone_stones"] >= 5
+    assert _agg_iou(res, core) >= 0.75 and np.count_nonzero(res.labels == 3) == 0
+
+
+def test_dark_mastic_on_black_cloth_outline():
+    # conftest's own drawing: mortar 35 on a background of 12, noise 6 — the pixel noise hides the
+    # contrast at the rim; the locally averaged background distance finds it (before: no outline)
+    img, truth, _ = disc_photo(background=(12, 12, 14), mortar=35, noise=6, seed=3)
+    res = process_image(img, diameter_mm=100.0, disk_mm=0.5)
+    assert res.outline.kind == "circle"
+    assert abs(res.pixel_mm - 100.0 / 340) / (100.0 / 340) <= 0.02
+    assert iou(res.labels > 0, truth > 0) >= 0.97
+
+
+def test_no_outline_message_says_what_it_saw(tmp_path, capsys):
+    # a specimen as dark as its cloth, below what the outline can see: one line that names the file,
+    # what was seen and the options
+    from asphalt_dem.cli import main
+
+    img, _, _ = disc_photo(background=(12, 12, 14), mortar=14, noise=2, seed=3, n_stones=0, n_voids=0)
+    cv2.imwrite(str(tmp_path / "dark.png"), img[:, :, ::-1])
+    rc = main(["specimen", str(tmp_path / "dark.png"), "--diameter-mm", "100", "--disk-mm", "0.5",
+               "-o", str(tmp_path / "s.npz")])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert len([ln for ln in err.strip().splitlines() if ln.strip()]) == 1
+    assert "dark.png" in err and "--outline" in err and "--pixel-mm" in err and "stands out" in err
+    assert not (tmp_path / "s.npz").exists()
