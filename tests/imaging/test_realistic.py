@@ -91,5 +91,6 @@ def test_no_outline_message_says_what_it_saw(tmp_path, capsys):
     assert rc == 2
     err = capsys.readouterr().err
     assert len([ln for ln in err.strip().splitlines() if ln.strip()]) == 1
-    assert "dark.png" in err and "--outline" in err and "--pixel-mm" in err and "stands out" in err
+    assert "dark.png" in err and "--outline" in err and "--pixel-mm" in err
+    assert "stands out" in err and "% of the image" in err and "about as dark or light" in err  # what it saw
     assert not (tmp_path / "s.npz").exists()
