@@ -214,13 +214,15 @@ sys.path.insert(0, sys.argv[1])
 import numpy as np
 from imaging import process_image
 z = np.load(sys.argv[2])
-out = {}
+out, labs = {}, {}
 for k in sorted(z.files, key=int):
     try:
         r = process_image(z[k], diameter_mm=100.0, disk_mm=0.3)
-        out[k] = {"pixel_mm": r.pixel_mm, "labels": r.labels.tolist()}
+        out[k] = {"pixel_mm": r.pixel_mm}
+        labs[k] = r.labels
     except Exception as e:  # noqa: BLE001
         out[k] = {"error": str(e)[:200]}
+np.savez_compressed(sys.argv[3], **labs)
 print(json.dumps(out))
 """
 
@@ -256,10 +258,17 @@ def realistic(seeds=(1, 2, 3), ref_tree=None):
         with tempfile.TemporaryDirectory() as d:
             f = Path(d) / "real.npz"
             np.savez_compressed(f, **{str(i): c[2].image for i, c in enumerate(cores)})
-            r = subprocess.run([sys.executable, "-c", _REAL_REF_CODE, str(ref_tree), str(f)], capture_output=True,
-                               text=True, cwd=str(ref_tree))
+            fl = Path(d) / "labels.npz"
+            r = subprocess.run([sys.executable, "-c", _REAL_REF_CODE, str(ref_tree), str(f), str(fl)],
+                               capture_output=True, text=True, cwd=str(ref_tree))
+            if r.returncode == 0:
+                ref = json.loads(r.stdout.strip().splitlines()[-1])
+                with np.load(fl) as z:
+                    for k in ref:
+                        if k in z.files:
+                            ref[k]["labels"] = z[k]
         if r.returncode == 0:
-            ref = json.loads(r.stdout.strip().splitlines()[-1])
+            pass
         else:
             print(f"reference tree {ref_tree}: {(r.stderr.strip().splitlines() or ['failed'])[-1]}")
     rows = []
