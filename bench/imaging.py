@@ -274,7 +274,8 @@ def realistic(seeds=(1, 2, 3), ref_tree=None):
     rows = []
     print(f"\nrealistic images (tests/imaging/realistic.py, independent of imaging.synth; 100 mm, 0.125 mm/px, "
           f"--diameter-mm 100; seeds {list(seeds)}; scored inside the true disc; no RAP in the truth)")
-    hdr = f"{'variant':22s} {'seed':>4s} {'visible':>7s} {'pixel %':>8s} {'IoU agg':>7s} {'Otsu':>6s} {'void':>6s} {'RAP %':>6s}"
+    hdr = (f"{'variant':22s} {'seed':>4s} {'visible':>7s} {'pixel %':>8s} {'IoU agg':>7s} {'Otsu':>6s} {'void':>6s} "
+           f"{'RAP %':>6s}")
     print(hdr + ("   before: IoU agg / pixel % / RAP %" if ref else ""))
     for i, (v, s, c) in enumerate(cores):
         row = {"variant": v, "seed": s, "visible_truth": c.visible_fraction, "iou_otsu": otsu_iou_inside(c)}
@@ -297,7 +298,8 @@ def realistic(seeds=(1, 2, 3), ref_tree=None):
         else:
             print(f"{v:22s} {s:4d} {row['visible']:7.3f} {row['pixel_err_pct']:+8.3f} {row['iou_aggregate']:7.3f} "
                   f"{row['iou_otsu']:6.3f} {row['iou_void']:6.3f} {row['rap_pct']:6.2f}" + btxt)
-    print(f"{'variant (mean over seeds)':22s} {'':4s} {'':7s} {'|pix| max':>8s} {'IoU agg':>7s} {'Otsu':>6s} {'void':>6s} {'RAP %':>6s}"
+    print(f"{'variant (mean over seeds)':22s} {'':4s} {'':7s} {'|pix| max':>8s} {'IoU agg':>7s} {'Otsu':>6s} {'void':>6s} "
+          f"{'RAP %':>6s}"
           + ("   before: IoU agg (failed)" if ref else ""))
     for v in VARIANTS:
         rs = [r for r in rows if r["variant"] == v and "error" not in r]

@@ -393,15 +393,18 @@ def _find_outline(image, mode="auto"):
     # the background hides a contrast that the local mean shows; third try on the distance averaged
     # over a few pixels, split 6 robust deviations above the level (on that averaged map) of the border
     # pixels that fit the background
-    sm = cv2.GaussianBlur(dist0, (0, 0), max(1.5, 0.004 * min(rows, cols)))
-    rr_b, cc_b = _border_band(rows, cols, max(2, int(0.01 * min(rows, cols))))
-    fit_bg = dist0[rr_b, cc_b] < max(3.0 * sig, 0.02)  # the border pixels that fit the background
-    bv = sm[rr_b, cc_b][fit_bg] if np.count_nonzero(fit_bg) >= 50 else sm[rr_b, cc_b]
-    bmed = float(np.median(bv))
-    thr_s = max(bmed + 6.0 * 1.4826 * float(np.median(np.abs(bv - bmed))), 0.02)
-    if thr_s < 0.8 * thr1:
-        thrs.append((thr_s, sm))
+    # (computed only when the first tries found no circle)
+    thrs.append((None, None))
     for thr, dmap in thrs:
+        if thr is None:
+            sm = cv2.GaussianBlur(dist0, (0, 0), max(1.5, 0.004 * min(rows, cols)))
+            rr_b, cc_b = _border_band(rows, cols, max(2, int(0.01 * min(rows, cols))))
+            fit_bg = dist0[rr_b, cc_b] < max(3.0 * sig, 0.02)  # the border pixels that fit the background
+            bv = sm[rr_b, cc_b][fit_bg] if np.count_nonzero(fit_bg) >= 50 else sm[rr_b, cc_b]
+            bmed = float(np.median(bv))
+            thr, dmap = max(bmed + 6.0 * 1.4826 * float(np.median(np.abs(bv - bmed))), 0.02), sm
+            if thr >= 0.8 * thr1:
+                continue
         fg = (dmap > thr).astype(np.uint8)
         fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, ker)
         fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, ker)

@@ -338,12 +338,13 @@ def _grow_labels(seed, allowed, steps):
 
 
 def _round_pieces(lab, st, ok):
-    """Which of the pieces ``ok`` (bool per label of ``lab``, ``st`` its connectedComponentsWithStats) are round — solidity >= 0.85 and circularity
-    4 pi A / P^2 >= 0.5, judged on pieces of 20 px or more (smaller ones keep ``ok``) —, and the area
-    of the round ones and of all tested ones. Holes are round (gas bubbles); the black pieces of
-    stones that a contrast stretch clipped (an inverted photo's brightest stones) are angular and
-    ragged (measured on imaging.synth's inverted scan: median solidity 0.78, circularity 0.29,
-    against 0.96 / 0.81 for the holes of tests/imaging/realistic.py)."""
+    """Which of the pieces ``ok`` (bool per label of ``lab``; ``st`` its connectedComponentsWithStats)
+    are round — solidity >= 0.85 and circularity 4 pi A / P^2 >= 0.5, judged on pieces of 20 px or
+    more (smaller ones keep ``ok``) —, the area of the round ones and of all tested ones, and the
+    number of round ones. Holes are round (gas bubbles); the black pieces of stones that a contrast
+    stretch clipped (an inverted photo's brightest stones) are angular and ragged (measured on
+    imaging.synth's inverted scan: median solidity 0.78, circularity 0.29, against 0.96 / 0.81 for
+    the holes of tests/imaging/realistic.py)."""
     ok = np.asarray(ok, bool).copy()
     area = st[:, 4].astype(np.float64)
     tested = ok & (area >= 20)
@@ -360,14 +361,15 @@ def _round_pieces(lab, st, ok):
 
 
 def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
-    """Voids of a dark-aggregate image that are near-black holes (a scan, a processed section): pixels
-    below ``dark_void_ratio`` × the mortar's raw grey level, in pieces of at least ``min_void_mm2``
-    whose median is below half that level, whose ring (3.5–7.5 px outside) is mortar on the stones-bright scale ``g`` (at least 35 % of it below
-    halfway to the stone split ``t_agg``) — a stone's own black pixels (clipped by a contrast stretch) are ringed by
-    stone. Grown two pixels into the soft edge (below twice ``dark_void_ratio``). None when such holes
-    make less than 0.2 % of the specimen or less than half the area of the black pieces ringed by mortar,
-    or when fewer of them are round than of ``other_voids`` (the voids found on the stones-bright
-    scale) — the voids are then on the other side (an inverted photo)."""
+    """Voids of a dark-aggregate image that are near-black holes (a scan, a processed section): pieces
+    of pixels below ``dark_void_ratio`` × the mortar's raw grey level, of at least ``min_void_mm2``,
+    black through (median below half that level), whose ring 3.5–7.5 px outside (beyond the soft
+    edge) is mortar on the stones-bright scale ``g`` (at least 35 % of it below halfway to the stone
+    split ``t_agg``) — a stone's own black pixels (clipped by a contrast stretch) are ringed by stone.
+    Grown two pixels into the soft edge (below twice ``dark_void_ratio``). None — the voids are then
+    on the other side (an inverted photo) — when the round pieces (:func:`_round_pieces`) make less
+    than 0.2 % of the specimen or less than half the tested area, or are fewer than the round pieces
+    of ``other_voids`` (the voids found on the stones-bright scale)."""
     mort = mask & (g > 0.85) & (g < 1.15) & ~stone
     if np.count_nonzero(mort) < 100:
         return None
@@ -421,8 +423,12 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
     else:
         low &= ~void
     r = p.off_tone_open_mm / pixel_mm
-    if r >= 0.75:
-        low = cv2.morphologyEx(low.astype(np.uint8), cv2.MORPH_OPEN, _disk(r)).astype(bool)
+    if r >= 0.75:  # the opening as erosion then dilation: most photos have nothing left after the first
+        k = _disk(r)
+        low = cv2.erode(low.astype(np.uint8), k)
+        if not low.any():
+            return np.zeros(mask.shape, bool), 0
+        low = cv2.dilate(low, k).astype(bool)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(low.astype(np.uint8), connectivity=8)
     if n <= 1:
         return np.zeros(mask.shape, bool), 0

@@ -213,7 +213,8 @@ def _resolve_outline(image, labels_given, pixel_mm, diameter_mm, path, outline="
                              fix="--outline auto or none, or give --pixel-mm")
     else:
         o, why = find_outline_photo(image, "auto" if mode == "auto" else mode)
-        if o is None and mode == "auto" and pixel_mm is not None and why.startswith(("the image border is not", "nothing large stands out")):
+        no_bg = why is not None and why.startswith(("the image border is not", "nothing large stands out"))
+        if o is None and mode == "auto" and pixel_mm is not None and no_bg:
             o = full_frame(image.shape, "full-frame (no background around the specimen)")
         if o is None:
             fix = OUTLINE_FIX if mode == "auto" else "--outline auto, none or MASK.png"
