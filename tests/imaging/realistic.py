@@ -192,11 +192,11 @@ def realistic_core(variant="scan-touch-top", seed=0, pixel_mm=0.125, diameter_mm
     for k in np.flatnonzero(typ == 2):
         if k == 0:
             continue
-        rr, cc = np.nonzero(ids == k) if n < 2000 else (None, None)
-        if rr is None or rr.size < 30:
+        rr, cc = np.nonzero(ids == k)
+        if rr.size < 30:
             continue
         for _ in range(int(rng.integers(1, 3))):
-            i, j = rng.integers(0, rr.size, 2)
+            i, _ = rng.integers(0, rr.size, 2)
             th = rng.uniform(0, np.pi)
             L = 2.0 * np.sqrt(rr.size / np.pi)
             p0 = (int(cc[i] - L * np.cos(th)), int(rr[i] - L * np.sin(th)))
@@ -222,14 +222,12 @@ def realistic_core(variant="scan-touch-top", seed=0, pixel_mm=0.125, diameter_mm
 
     # --- the scan: dark aggregates on bright mortar (processed/inverted tones), voids stay dark
     if kind == "scan":
-        hi = np.where(stone, 1.0 - g, g)
         # stones: photo tone t -> scan tone 0.95 - 0.85 t (light stone -> dark); mortar -> bright
         gs = np.where(stone, 0.95 - 0.85 * g, 0.0)
         gs = np.where(mort, 0.80 + 0.6 * (g - mortar), gs)
         gs = np.where(sand_m, 0.95 - 0.85 * sand + 0.03 * fine, gs)
         gs = gs * (1 - soft) + void_tone * soft
         gs = np.where(void, void_tone, gs)
-        del hi
         g = gs
     # --- saw marks (parallel streaks) and a few scratches, on the cut face only
     th = rng.uniform(0, np.pi)
@@ -259,9 +257,7 @@ def realistic_core(variant="scan-touch-top", seed=0, pixel_mm=0.125, diameter_mm
     else:  # white paper
         back = 0.92 + 0.01 * _smooth(rng, (n_px, n_px), 2.0)
     img = np.where(disc, g, back).astype(np.float32)
-    if bg in ("black",):
-        pass
-    else:
+    if bg != "black":
         # a soft shadow of the core on the background
         sh = cv2.GaussianBlur(disc.astype(np.float32), (0, 0), 6.0)
         img = np.where(disc, img, img * (1 - 0.25 * sh))
@@ -293,7 +289,7 @@ def realistic_core(variant="scan-touch-top", seed=0, pixel_mm=0.125, diameter_mm
         # scanner grey levels: contrast stretch between percentiles with clipping, gamma, 8 bit
         lo, hi = np.percentile(img[disc], [2.0, 99.5])
         img = np.clip((img - lo) / (hi - lo), 0, 1) ** 0.9
-        img = np.where(disc, img, np.clip(back * 0 + 0.01 + 0.004 * rng.standard_normal(img.shape), 0, 1))
+        img = np.where(disc, img, np.clip(0.01 + 0.004 * rng.standard_normal(img.shape), 0, 1))
     out = np.clip(img * 255 + 0.5, 0, 255).astype(np.uint8)
     # --- the frame cuts the disc: crop
     r0, r1, c0, c1 = 0, n_px, 0, n_px
