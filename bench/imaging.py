@@ -2,7 +2,7 @@
 the hard photos of issue #13 and dense packings.
 
     python bench/imaging.py [--json OUT.json] [--repeat 3] [--seeds 5] [--dense-seeds 8] [--reference-tree DIR]
-                            [--speed-only | --dense-only]
+                            [--speed-only | --dense-only [--dense-generators NAMES]]
 
 Speed: a synthetic 100 mm core photographed at 2400 × 2400 px (pixel 0.045 mm) goes to a specimen
 (disk radius 0.25 mm); each stage's wall time is the best of ``--repeat`` runs, with the process CPU
@@ -18,9 +18,9 @@ issue's targets are printed beside each column.
 Hard photos (issue #13): discs cut by the frame, black / dark / uneven backgrounds, processed grey and
 inverted scans (``imaging.synth.cut_by_frame``, ``with_background``, ``scan_like``), scored inside the
 true disc, with plain Otsu beside the scans. Dense packings: the grain count from the aggregate mask
-on ``imaging.synth.make_mosaic`` and on an independent generator (tests/imaging/indep.py), coverage ×
-seed × generator, with the same separation without its area rule and without its size prior beside
-it, and with ``--reference-tree`` the other checkout's count on the same masks (before/after). The
+on ``imaging.synth.make_mosaic`` and on two independent generators (tests/imaging/indep.py: ellipses;
+crushed-stone polygons, clean and with mask noise), coverage × seed × generator, with the same
+separation without its size prior beside it, and with ``--reference-tree`` the other checkout's count on the same masks (before/after). The
 speed section also times the earlier rule on the same
 photo (a reference in the same invocation: the machine is shared).
 """
@@ -216,32 +216,44 @@ print(json.dumps([int(separate_grains(z[k], 0.1)[0].max()) for k in sorted(z.fil
 """
 
 
+#: the crushed-stone polygon packings (tests/imaging/indep.polygon_mosaic): clean masks, and masks with
+#: hand-labelling / thresholding noise (jittered edges, pin holes, specks)
+POLY = "indep polygons"
+POLY_NOISY = "indep polygons+noise"
+
+
 def dense_cases(seeds):
     """The dense packings: (generator, asked coverage, seed, phase labels, true count, coverage)."""
     from imaging.synth import make_mosaic
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "imaging"))
-    from indep import ellipse_mosaic  # noqa: E402
+    from indep import ellipse_mosaic, polygon_mosaic  # noqa: E402
 
-    gens = [("indep ellipses", c) for c in (0.75, 0.85, 0.88, 0.90, 0.93, 0.96)] + \
-        [("synth.make_mosaic", c) for c in (0.75, 0.85, 0.88, 0.90, 0.93, 0.95)]
+    covs = (0.75, 0.85, 0.88, 0.90, 0.93, 0.96)
+    gens = [("indep ellipses", c) for c in covs] + \
+        [("synth.make_mosaic", c) for c in (0.75, 0.85, 0.88, 0.90, 0.93, 0.95)] + \
+        [(POLY, c) for c in covs] + [(POLY_NOISY, c) for c in covs]
     for name, cov in gens:
         for seed in seeds:
             if name.startswith("synth"):
                 m = make_mosaic(60.0, 0.1, cov, seed=seed)
                 yield name, cov, seed, np.where(m.labels >= 2, 2, m.labels).astype(np.uint8), m.n_grains, m.info["coverage"]
+            elif name in (POLY, POLY_NOISY):
+                g, mask, c = polygon_mosaic(400, 400, cov, seed=seed, noise=(name == POLY_NOISY))
+                yield name, cov, seed, np.where(mask > 0, 2, 1).astype(np.uint8), int(g.max()), c
             else:
                 g, c = ellipse_mosaic(400, 400, 34, cov, seed=seed)
                 yield name, cov, seed, np.where(g > 0, 2, 1).astype(np.uint8), int(g.max()), c
 
 
-def dense(seeds=(1, 2, 3, 4, 5, 6, 7, 8), ref_tree=None):
+def dense(seeds=(1, 2, 3, 4, 5, 6, 7, 8), ref_tree=None, generators=None):
     """Grain counts in dense packings from the aggregate mask alone (the hard case of separation):
-    synth.make_mosaic (Voronoi mosaic with gaps and contacts) and an independent generator (ellipses
-    grown until they meet, tests/imaging/indep.py), ``seeds`` per coverage; the default separation
-    beside the same without the area rule (area_rule=False: only notched pieces split by the size
-    prior), without the size prior, and, with ``ref_tree``, another checkout's default (the 'before'
-    of a change: same masks, its code, in a subprocess). Per case also whether the count range the
+    synth.make_mosaic (Voronoi mosaic with gaps and contacts) and two independent generators
+    (tests/imaging/indep.py: ellipses grown until they meet; crushed-stone polygons of a wide size
+    range grown until they meet, with clean masks and with hand-labelling noise), ``seeds`` per
+    coverage, ``generators`` name prefixes (None: all); the default separation beside the same
+    without the size prior, and, with ``ref_tree``, another checkout's default (the 'before' of a
+    change: same masks, its code, in a subprocess). Per case also whether the count range the
     uncertainty scores give (separation_summary's n_grains_range) holds the true count. Targets
     +-10 % up to 85 %, +-20 % at 85-90 %; 93 and 96 % are shown, not judged."""
     import subprocess
@@ -249,7 +261,7 @@ def dense(seeds=(1, 2, 3, 4, 5, 6, 7, 8), ref_tree=None):
 
     from imaging import separate_grains
 
-    cases = list(dense_cases(seeds))
+    cases = [c for c in dense_cases(seeds) if generators is None or any(c[0].startswith(g) for g in generators)]
     ref = None
     if ref_tree:
         with tempfile.TemporaryDirectory() as d:
@@ -265,14 +277,13 @@ def dense(seeds=(1, 2, 3, 4, 5, 6, 7, 8), ref_tree=None):
     for i, (name, cov, seed, lab, n_true, c) in enumerate(cases):
         gg, _, sc = separate_grains(lab, 0.1, return_scores=True)
         n = int(gg.max())
-        n_noarea = int(separate_grains(lab, 0.1, area_rule=False)[0].max())
         n_off = int(separate_grains(lab, 0.1, size_prior=False)[0].max())
         o, u = sc["over_seg"][1:], sc["under_seg"][1:]
         n_o, n_u = int(np.count_nonzero(o > 0.5)), int(np.count_nonzero(u > 0.5))
         lo, hi = n - (n_o + 1) // 2, n + n_u  # as ProcessResult.separation_summary
         e = lambda k: 100.0 * (k - n_true) / n_true  # noqa: E731
         row = per.setdefault((name, cov), {"generator": name, "coverage_asked": cov, "seeds": [], "coverage": [],
-                                           "n_true": [], "n": [], "err_pct": [], "err_pct_no_area_rule": [],
+                                           "n_true": [], "n": [], "err_pct": [],
                                            "err_pct_no_size_prior": [], "err_pct_reference": [],
                                            "unsure_share": [], "range": [], "truth_in_range": []})
         row["seeds"].append(seed)
@@ -280,7 +291,6 @@ def dense(seeds=(1, 2, 3, 4, 5, 6, 7, 8), ref_tree=None):
         row["n_true"].append(n_true)
         row["n"].append(n)
         row["err_pct"].append(e(n))
-        row["err_pct_no_area_rule"].append(e(n_noarea))
         row["err_pct_no_size_prior"].append(e(n_off))
         row["err_pct_reference"].append(e(ref[i]) if ref else None)
         row["unsure_share"].append(int(np.count_nonzero((o > 0.5) | (u > 0.5))) / max(n, 1))
@@ -289,11 +299,11 @@ def dense(seeds=(1, 2, 3, 4, 5, 6, 7, 8), ref_tree=None):
     out, ok = [], True
     refs = "reference tree's default | " if ref else ""
     print(f"\ndense packings: grain count error % from the mask, seeds {list(seeds)}; per seed the default, then "
-          f"mean / max|e| of: the default | {refs}no area rule | no size prior; 'in range': seeds whose true count "
+          f"mean / max|e| of: the default | {refs}no size prior; 'in range': seeds whose true count "
           f"lies in the range the uncertainty scores give")
-    print(f"{'generator':18s} {'cov':>5s} {'default: error % per seed':{7 * len(seeds)}s} {'mean':>6s} {'max|e|':>6s} "
+    print(f"{'generator':20s} {'cov':>5s} {'default: error % per seed':{7 * len(seeds)}s} {'mean':>6s} {'max|e|':>6s} "
           + (f"{'ref mean':>8s} {'ref max':>7s} " if ref else "")
-          + f"{'no area':>7s} {'no prior':>8s} {'unsure':>6s} {'in range':>8s} {'target':>6s}")
+          + f"{'no prior':>8s} {'unsure':>6s} {'in range':>8s} {'target':>6s}")
     for (name, cov), row in per.items():
         errs = row["err_pct"]
         tol = 10.0 if cov <= 0.85 + 1e-9 else (20.0 if cov <= 0.90 + 1e-9 else None)
@@ -305,9 +315,9 @@ def dense(seeds=(1, 2, 3, 4, 5, 6, 7, 8), ref_tree=None):
         if ref:
             re_ = row["err_pct_reference"]
             rtxt = f"{np.mean(re_):+8.1f} {max(abs(x) for x in re_):7.1f} "
-        print(f"{name:18s} {np.mean(row['coverage']):5.3f} {' '.join(f'{x:+6.1f}' for x in errs):{7 * len(seeds)}s} "
+        print(f"{name:20s} {np.mean(row['coverage']):5.3f} {' '.join(f'{x:+6.1f}' for x in errs):{7 * len(seeds)}s} "
               f"{np.mean(errs):+6.1f} {max(abs(x) for x in errs):6.1f} {rtxt}"
-              f"{np.mean(row['err_pct_no_area_rule']):+7.1f} {np.mean(row['err_pct_no_size_prior']):+8.1f} "
+              f"{np.mean(row['err_pct_no_size_prior']):+8.1f} "
               f"{np.mean(row['unsure_share']):6.2f} {sum(row['truth_in_range']):4d}/{len(errs):<3d} "
               f"{('' if tol is None else f'{tol:5.0f}%'):>6s}  {'' if good else 'MISSED'}")
     return out, ok
@@ -324,9 +334,13 @@ def main(argv=None):
     ap.add_argument("--speed-only", action="store_true", help="only the speed section")
     ap.add_argument("--dense-only", action="store_true", help="only the dense-packing section")
     ap.add_argument("--dense-seeds", type=int, default=8, help="seeds 1..N per dense packing (default 8)")
+    ap.add_argument("--dense-generators", default=None, metavar="NAMES",
+                    help="comma-separated name prefixes of the dense generators to run (e.g. 'indep polygons'); "
+                         "default all: indep ellipses, synth.make_mosaic, indep polygons, indep polygons+noise")
     a = ap.parse_args(argv)
     if a.dense_only:
-        rows, ok = dense(tuple(range(1, a.dense_seeds + 1)), a.reference_tree)
+        gens = a.dense_generators.split(",") if a.dense_generators else None
+        rows, ok = dense(tuple(range(1, a.dense_seeds + 1)), a.reference_tree, gens)
         if a.json:
             Path(a.json).write_text(json.dumps({"dense": rows, "all_met": ok}, indent=2, default=float) + "\n")
         return 0 if ok else 1

@@ -29,6 +29,7 @@ from scipy import ndimage as ndi
 
 from asphalt_dem.jit import njit
 
+from ._clean import clean_mask
 from ._dense import PHOTO_K_OFFSET
 
 #: default marker suppression: dynamic in pixels and in millimetres (the larger applies), neck ratio
@@ -162,7 +163,7 @@ def watershed_split(mask, h_px=H_PX, neck_ratio=NECK_RATIO, smooth_px=0.0):
 
 def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=NECK_RATIO,
                     min_area_px=4, frag_px=30, method="auto", concavity=CONCAVITY, return_scores=False,
-                    size_prior="auto", area_rule="auto"):
+                    size_prior="auto", area_rule="auto", clean=True):
     """Separate touching aggregates of a phase label image into grains.
 
     Parameters
@@ -189,6 +190,8 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
         :func:`imaging._dense.area_split_ratio` typical areas whatever their outline (convex clusters):
         True, False or 'auto' (default: where the stones cover at least
         :data:`imaging._dense.AREA_RULE_COVERAGE`).
+    clean : drop specks (and, if asked there, fill pin holes) of each phase's mask before splitting it
+        (:func:`imaging._clean.clean_mask`; the grains are cut back to the given mask).
 
     Returns
     -------
@@ -212,11 +215,19 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
     prior_info = {"used": bool(size_prior and method == "concavity"), "n_added_by_size_prior": 0,
                   "typical_grain_px": {}, "area_rule": bool(area_rule and size_prior and method == "concavity"),
                   "n_split_by_area": 0, "area_split_ratio": {}, "n_singles": {}}
+    clean_info = {"n_holes_filled": 0, "n_specks": 0, "half_width_px": {}}
     nxt = 0
     for ph in (2, 3):
         m = labels == ph
         if not m.any():
             continue
+        m_given = m
+        if clean:
+            mc, cinfo = clean_mask(m)
+            m = mc > 0
+            for k in ("n_holes_filled", "n_specks"):
+                clean_info[k] += cinfo[k]
+            clean_info["half_width_px"][str(ph)] = cinfo["half_width_px"]
         if method == "concavity":
             g, sc = split_mask(m, concavity=concavity, h_interior_px=h, frag_px=frag_px, size_prior=size_prior,
                                area_rule=area_rule)
@@ -235,6 +246,7 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
             prior_info["n_split_by_area"] += sc["size_prior"].get("n_split_by_area", 0)
             prior_info["area_split_ratio"][str(ph)] = sc["size_prior"].get("area_split_ratio")
             prior_info["n_singles"][str(ph)] = sc["size_prior"].get("n_singles", 0)
+            prior_info.setdefault("sigma_log_area", {})[str(ph)] = sc["size_prior"].get("sigma_log_area")
             if "why_not" in sc["size_prior"]:
                 prior_info.setdefault("why_not", {})[str(ph)] = sc["size_prior"]["why_not"]
         if min_area_px > 1:
@@ -257,6 +269,8 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
                 u = under_seg_scores(g, n, m, rho)
             else:
                 u = np.zeros(n + 1)
+        if clean:  # filled pin holes go back to their phase: the grains lie on the given mask
+            g = np.where(m_given, g, 0)
         sel = g > 0
         grains[sel] = g[sel] + nxt
         phases.extend([ph] * n)
@@ -267,7 +281,8 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
     if return_scores:
         return grains, np.asarray(phases, np.int8), {"over_seg": np.asarray(over), "under_seg": np.asarray(under),
                                                      "size_prior_split": np.asarray(prior, bool),
-                                                     "size_prior": prior_info, "method": method}
+                                                     "size_prior": prior_info, "method": method,
+                                                     "mask_clean": clean_info}
     return grains, np.asarray(phases, np.int8)
 
 

@@ -1,0 +1,110 @@
+"""Mask noise before the separation: specks in the mortar (and, optionally, pin holes in the stones).
+
+A grain mask from hand labelling or thresholding has specks of a few pixels in the mortar (sand,
+noise) and pin holes inside stones (a pore, a glint, a missed pixel). A speck above the minimum
+grain area is counted as a grain; a pin hole pulls the distance transform to zero inside a stone, so
+its ridge breaks into a ring of maxima around the hole, and the hole's rim is concave as a real
+contact's mortar pocket is, so the stone is over-split. Both are judged against the stones' own
+scale, the typical half-width ``w`` = the area-weighted median height of the distance transform's
+regional maxima (:func:`typical_half_width`):
+
+- a piece of mask (8-connected) is a speck, not a stone, when its area is at most π (``SPECK_FRAC`` w)²
+  (on by default);
+- a hole (a background component enclosed by the mask, not touching the frame) is a pin hole, and is
+  filled, when its area is at most π (``HOLE_FRAC`` w)² and it is round (at most ``HOLE_ROUNDNESS`` ×
+  the area of its inscribed disk). **Off by default** (``HOLE_FRAC = 0``): in a packing above 90 %
+  the mortar left where three stones meet is a pocket of a few pixels, as small and as round as a pin
+  hole, and it is the only evidence of the contacts that end there: filling holes of up to
+  π (0.2 w)² px took the independent ellipse packings at 96 % from −9 to −43 % (seeds 1-4), and a
+  fixed 6 px fill to −65 %. Pin holes therefore still over-split (bench/imaging.py, the noisy
+  polygon packings); ``clean_mask(mask, hole_frac=0.2)`` is there for a mask known to have no
+  pockets, e.g. below 85 % coverage.
+
+The cleaned mask is used for the separation only: the grains are cut back to the given mask, so a
+speck stays its phase with grain 0 (as pieces under the minimum area always did) and a filled hole
+stays what the label image says.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+#: a hole up to pi (HOLE_FRAC w)^2 px is a pin hole (w = the stones' typical half-width)
+HOLE_FRAC = 0.0  # off: see the module docstring
+#: ... and about as round as a disk: area <= HOLE_ROUNDNESS x pi r_in^2 (a disk 1, an equilateral
+#: triangle 1.65; the mortar pocket where three stones meet is a concave triangle or a sliver)
+HOLE_ROUNDNESS = 1.5
+#: an isolated piece up to pi (SPECK_FRAC w)^2 px is a speck
+SPECK_FRAC = 0.15
+
+
+def _fill_holes(mask, max_px, round_only=False):
+    """Fill the background components of ``mask`` (4-connected) that do not touch the frame and have
+    at most ``max_px`` pixels; with ``round_only`` only those about as round as a disk (area at most
+    :data:`HOLE_ROUNDNESS` × π r², r = the hole's inscribed radius + 0.5 px). Returns (filled mask,
+    number filled)."""
+    from scipy import ndimage as ndi
+
+    bg = (mask == 0).astype(np.uint8)
+    n, lab, st, _ = cv2.connectedComponentsWithStats(bg, connectivity=4)
+    if n <= 1:
+        return mask, 0
+    x, y, w, h, a = (st[:, k] for k in range(5))
+    rows, cols = mask.shape
+    inner = (x > 0) & (y > 0) & (x + w < cols) & (y + h < rows) & (a <= max_px)
+    inner[0] = False
+    if round_only and inner.any():
+        d = cv2.distanceTransform(bg, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        idx = np.flatnonzero(inner)
+        r_in = np.asarray(ndi.maximum(d, lab, idx), float) + 0.5
+        inner[idx] &= a[idx] <= HOLE_ROUNDNESS * np.pi * r_in ** 2
+    if not inner.any():
+        return mask, 0
+    out = mask.copy()
+    out[inner[lab]] = 1
+    return out, int(inner.sum())
+
+
+def typical_half_width(mask):
+    """Typical half-width (px) of the stones of ``mask``: the area-weighted median of the heights of the
+    distance transform's regional maxima (dynamic >= 0.5 px), each weighted by its watershed basin's
+    area — the half-width of the stones that hold half the mask, which many specks do not pull down."""
+    from ._grains import _descending_order, _flood
+
+    mask = np.ascontiguousarray(mask, np.uint8)
+    dist = cv2.distanceTransform(mask, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    lab, peaks = _flood(np.ascontiguousarray(dist, np.float32), _descending_order(dist), np.float32(0.5),
+                        np.float32(1e9))
+    if peaks.size <= 1:
+        return 0.0
+    area = np.bincount(lab, minlength=peaks.size)[1:].astype(float)
+    h = peaks[1:].astype(float)
+    o = np.argsort(h)
+    c = np.cumsum(area[o])
+    return float(h[o][np.searchsorted(c, 0.5 * c[-1])])
+
+
+def clean_mask(mask, hole_frac=HOLE_FRAC, speck_frac=SPECK_FRAC):
+    """The mask with its pin holes filled and specks removed (module docstring). Returns (mask uint8,
+    info dict: half_width_px, n_holes_filled, n_specks, hole_max_px, speck_max_px)."""
+    m = np.ascontiguousarray(mask, np.uint8)
+    m = (m > 0).astype(np.uint8)
+    info = {"half_width_px": 0.0, "n_holes_filled": 0, "n_specks": 0, "hole_max_px": 0.0, "speck_max_px": 0.0}
+    if not m.any() or (hole_frac <= 0 and speck_frac <= 0):
+        return m, info
+    w = typical_half_width(m)
+    hole_px = np.pi * (hole_frac * w) ** 2
+    speck_px = np.pi * (speck_frac * w) ** 2
+    m, n1 = _fill_holes(m, hole_px, round_only=True) if hole_px >= 1 else (m, 0)
+    n_specks = 0
+    if speck_px >= 1:
+        n, lab, st, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+        small = st[:, cv2.CC_STAT_AREA] <= speck_px
+        small[0] = False
+        if small.any():
+            m = m.copy()
+            m[small[lab]] = 0
+            n_specks = int(small.sum())
+    info.update(half_width_px=round(w, 3), n_holes_filled=n1, n_specks=n_specks,
+                hole_max_px=round(hole_px, 1), speck_max_px=round(speck_px, 1))
+    return m, info
