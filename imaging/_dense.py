@@ -25,6 +25,15 @@ its large stones whole). The same pieces are not samples of one stone: the typic
 median of the single-looking pieces below ``AREA_SPLIT`` × their plain median (one step; iterated,
 the trim collapses onto the small stones of a bimodal sample, measured on the 96 % packings).
 
+**Broad gradations**: the rule "k = area / typical" assumes stones of about one size. Where the
+single-looking pieces' log areas spread by more than ``SIGMA_WIDE`` (robust sd 0.6: the middle half
+of the single stones spans more than a factor 2.2 in area), a large single stone that looks merged
+(a notch where a neighbour's corner was cut off, a fragment left on it) holds many typical areas and
+was cut into as many pieces: on the crushed-stone polygon packings (tests/imaging/indep.py, spread
+0.6-1.0) +44 % at 85 % coverage, 8 seeds. There, pieces that look merged are not split by area (the
+area rule for convex clusters still applies), and the JSON says so (``why_not_by_notch``); on the
+ellipse and mosaic packings (spread 0.25-0.55 below 93 %) nothing changes.
+
 The cuts inside a cluster are a guess about where its contacts are; the count is what it gets right
 on the test packings (tests/imaging/test_dense.py). The pieces of such a split carry an
 over-segmentation score of at least ``PRIOR_OVER_SCORE`` (unsure), every piece an
@@ -55,6 +64,10 @@ AREA_SPLIT_MAX = 4.0
 #: compactness of the watershed that splits a convex cluster (skimage.segmentation.watershed): 1 per
 #: pixel of distance to the marker against 1 per pixel of distance-transform depth
 AREA_COMPACTNESS = 1.0
+#: pieces that look merged are split by area only where the single-looking pieces' log areas spread by
+#: at most this (robust sd): a broader gradation has large single stones that look merged beside small
+#: ones, and area / typical splits them (the polygon packings of tests/imaging/indep.py: spread 0.6-1.0)
+SIGMA_WIDE = 0.6
 #: the typical area needs at least this many single-looking pieces; fewer: no split
 MIN_SINGLES = 5
 #: over-segmentation score given to every piece of a size-prior split (its cuts are a guess)
@@ -187,6 +200,10 @@ def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_off
     ratio = area / a_typ
     k_all = np.floor(ratio + 0.5 - k_offset).astype(np.int64)
     by_notch = (und >= 0.5) & (ratio >= min_ratio)
+    if ss[1] > SIGMA_WIDE:  # a broad gradation: area / typical does not say how many stones a piece holds
+        by_notch[:] = False
+        info["why_not_by_notch"] = (f"the single-looking pieces' log areas spread by {ss[1]:.2f} > {SIGMA_WIDE}: "
+                                    "a broad gradation, large stones are not split by area")
     by_area = (ratio >= t_area) if area_rule else np.zeros(n + 1, bool)
     # on area alone (no notch) the piece holds k stones only if it has k typical areas: floor, not round
     k_all = np.where(by_notch, k_all, np.floor(ratio - k_offset).astype(np.int64))

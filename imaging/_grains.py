@@ -247,6 +247,9 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
             prior_info["area_split_ratio"][str(ph)] = sc["size_prior"].get("area_split_ratio")
             prior_info["n_singles"][str(ph)] = sc["size_prior"].get("n_singles", 0)
             prior_info.setdefault("sigma_log_area", {})[str(ph)] = sc["size_prior"].get("sigma_log_area")
+            if "why_not_by_notch" in sc["size_prior"]:
+                prior_info.setdefault("why_not_by_notch", {})[str(ph)] = sc["size_prior"]["why_not_by_notch"]
+            prior_info.setdefault("sigma_log_area", {})[str(ph)] = sc["size_prior"].get("sigma_log_area")
             if "why_not" in sc["size_prior"]:
                 prior_info.setdefault("why_not", {})[str(ph)] = sc["size_prior"]["why_not"]
         if min_area_px > 1:
@@ -769,7 +772,29 @@ def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_P
     sc = {"over_seg": over, "under_seg": under, "rho_px": rho}
     if size_prior:
         g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist, 0.0, area_rule)
+    sc["over_seg"] = np.maximum(sc["over_seg"], fragment_scores(g3, m3, dist))
     return g3, sc
+
+
+#: fragment_scores: a grain with area / (pi peak^2) at FRAGMENT_RATIO scores 0, at FRAGMENT_RATIO - 0.4 scores 1
+FRAGMENT_RATIO = 0.8
+
+
+def fragment_scores(g, m, dist):
+    """Over-segmentation score per grain (index 0 unused) from its compactness against the mask's
+    distance transform: r = area / (π peak²), peak = the highest distance-to-background of the *whole
+    mask* inside the grain. A whole convex stone has r ≥ 1 (a disk of radius R: π R², peak R; an
+    elongated or angular stone more); a piece cut from a larger stone — by a pin hole's ring of
+    maxima, a spurious saddle line — keeps the stone's peak and loses area (half a disk: 0.5). 0 at
+    r ≥ :data:`FRAGMENT_RATIO`, 1 at r ≤ FRAGMENT_RATIO − 0.4."""
+    out = np.zeros(m + 1)
+    if m == 0:
+        return out
+    area = np.bincount(g.ravel(), minlength=m + 1)[1:m + 1].astype(float)
+    peak = np.asarray(ndi.maximum(dist, g, np.arange(1, m + 1)), float)
+    r = area / np.maximum(np.pi * peak ** 2, 1e-9)
+    out[1:] = np.clip((FRAGMENT_RATIO - r) / 0.4, 0.0, 1.0)
+    return out
 
 
 def _apply_size_prior(g, m, mask, sc, rho, dist, k_offset=0.0, area_rule=False):

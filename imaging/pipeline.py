@@ -88,6 +88,7 @@ class Result:
                 "n_split_by_area": int(sp.get("n_split_by_area", 0)),
                 "area_split_ratio": sp.get("area_split_ratio", {}),
                 **({"size_prior_not_used": sp["why_not"]} if "why_not" in sp else {}),
+                **({"size_prior_no_area_split": sp["why_not_by_notch"]} if "why_not_by_notch" in sp else {}),
                 "n_unsure_over": n_o, "n_unsure_under": n_u,
                 "mean_over_seg": round(float(np.nanmean(o)), 4), "mean_under_seg": round(float(np.nanmean(u)), 4),
                 "n_grains_range": [n - (n_o + 1) // 2, n + n_u],
@@ -386,6 +387,8 @@ def process_image(image, *, pixel_mm=None, diameter_mm=None, disk_mm, labels=Fal
                              "n_single_pieces": {PHASES[int(k)]: v for k, v in sp.get("n_singles", {}).items()}}
         if "why_not" in sp:
             seg["size_prior"]["why_not"] = {PHASES[int(k)]: v for k, v in sp["why_not"].items()}
+        if "why_not_by_notch" in sp:
+            seg["size_prior"]["why_not_by_notch"] = {PHASES[int(k)]: v for k, v in sp["why_not_by_notch"].items()}
     # grains cut by the outline (slivers at the edge of a core): not "retained" grains for the disk check
     rim = outline.mask & ~(cv2.erode(outline.mask.astype(np.uint8), np.ones((3, 3), np.uint8),
                                      borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0)

@@ -215,3 +215,24 @@ def test_area_rule_helps_the_convex_clusters_of_full_mosaics():
             errs_off.append(abs(off - n_true) / n_true)
             assert errs_on[-1] <= errs_off[-1] + 0.10, (cov, seed, on, off, n_true)
     assert np.mean(errs_on) < np.mean(errs_off) - 0.02
+
+
+def test_broad_gradation_keeps_large_stones_whole(monkeypatch):
+    # crushed-stone polygons of a wide size range (indep.polygon_mosaic, clean masks) at 86 %: the
+    # single-looking pieces' log areas spread by more than SIGMA_WIDE, so pieces that look merged are not
+    # split by area / typical (which cut large stones into many: +40 ... +56 % on these seeds); the count
+    # is within the issue's +-20 % and nearer the truth than with the split (held-out seeds 9, 12)
+    import imaging._dense as dense
+    from indep import polygon_mosaic
+
+    for seed in (9, 12):
+        g, mask, _ = polygon_mosaic(300, 300, 0.86, seed=seed, noise=False)
+        lab = np.where(mask > 0, 2, 1).astype(np.uint8)
+        n_true = int(g.max())
+        n_on, sc = _count(lab)
+        assert sc["size_prior"]["sigma_log_area"]["2"] > dense.SIGMA_WIDE
+        monkeypatch.setattr(dense, "SIGMA_WIDE", 1e9)
+        n_off, _ = _count(lab)
+        monkeypatch.undo()
+        assert abs(n_on - n_true) <= 0.20 * n_true, (seed, n_on, n_true)
+        assert abs(n_on - n_true) < abs(n_off - n_true), (seed, n_on, n_off, n_true)
