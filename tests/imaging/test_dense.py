@@ -221,7 +221,8 @@ def test_broad_gradation_keeps_large_stones_whole(monkeypatch):
     # crushed-stone polygons of a wide size range (indep.polygon_mosaic, clean masks) at 86 %: the
     # single-looking pieces' log areas spread by more than SIGMA_WIDE, so pieces that look merged are not
     # split by area / typical (which cut large stones into many: +40 ... +56 % on these seeds); the count
-    # is within the issue's +-20 % and nearer the truth than with the split (held-out seeds 9, 12)
+    # is within the issue's +-20 % and nearer the truth than with the split (seeds 9 and 12, not used to
+    # choose SIGMA_WIDE; seeds 9-12 were looked at once when this test was written, and all four hold)
     import imaging._dense as dense
     from indep import polygon_mosaic
 
