@@ -74,13 +74,27 @@ def _main_rss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_case(name, runner, ds, start, log, itt_options=None):
+def diagnosis_path(json_path, case):
+    """Where a case's full diagnosis JSON goes: beside the bench's own (OUT.json -> OUT.diagnosis[-CASE].json)."""
+    if not json_path:
+        return None
+    stem = str(json_path)[:-5] if str(json_path).endswith(".json") else str(json_path)
+    tag = "" if case == "new" else "-" + "".join(ch if ch.isalnum() else "_" for ch in case.split(":")[0])
+    return f"{stem}.diagnosis{tag}.json"
+
+
+def run_case(name, runner, ds, start, log, itt_options=None, json_path=None):
     from diagnose.dem import diagnose_dem
 
     t0, c0 = time.perf_counter(), time.process_time()
     d = diagnose_dem(dataset=ds, params=start, runner=runner, log=log, itt_options=itt_options)
     wall, main_cpu = time.perf_counter() - t0, time.process_time() - c0
     j = d.to_json()
+    dpath = diagnosis_path(json_path, name)
+    if dpath:  # the whole diagnosis (steps, candidates with their scores, scans, refits): why it named what it did
+        from asphalt_dem.fileio import write_json
+
+        write_json(dpath, j)
     rss = runner.worker_peak_rss_mb() or {}
     return {"case": name, "wall_s": wall, "runs": runner.stats["runs"], "cache_hits": runner.stats["cache_hits"],
             "refused": runner.stats["refused"], "runs_per_s": runner.stats["runs"] / wall if wall > 0 else None,
@@ -93,7 +107,11 @@ def run_case(name, runner, ds, start, log, itt_options=None):
             "peak_rss_mb": {"main": _main_rss_mb(), "workers": {str(k): v for k, v in rss.items()}},
             "missing": j["missing"], "final_model": j["final_model"], "start_error": j["steps"][0]["error"],
             "final_error": j["final_error"], "noise": {k: j["noise"][k] for k in ("peak_load_pct", "curve_pct")},
-            "final_factors": j["final_factors"]}
+            "final_factors": j["final_factors"], "diagnosis_json": dpath,
+            "base_factors": j["steps"][0]["factors"],
+            "ladder": [{"model": st["model"], "accepted": st["accepted"], "rejected": st["rejected"],
+                        "refitted": [c["effect"] for c in st["candidates"] if c.get("refit")]}
+                       for st in j["steps"]]}
 
 
 def _sum_stops(stages):
@@ -169,6 +187,8 @@ def main():
     ap.add_argument("--quick", action="store_true", help="a small version: ~400-disk specimens")
     ap.add_argument("--reference", choices=("nocache", "serial", "scaling", "none"), default="nocache")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--cache", help="the new case's run cache, kept (default: a fresh temporary one: a cold start); "
+                                    "for iterating on a size, not for the timing")
     ap.add_argument("--rap-set", choices=sorted(RAP_SETS), default="five",
                     help="RAP contents x replicates of the 9 specimens (default five: 0/10/20/30/40 %% x 1/2/2/2/2; "
                          "old: 10/25/40 %% x 3, the set before 2026-12-16 13:50)")
@@ -205,23 +225,23 @@ def main():
                          scatter=0.02, seed=7, path=curves)
             out["planted"] = {"runs": planter.stats["runs"], "wall_s": time.perf_counter() - t0}
         ds = read_itt_curves(curves, specimens={k: s for k, s, _ in items})
-        with Runner(cache=os.path.join(tmp.name, "cache"), client=client, progress=not a.quiet) as r:
+        with Runner(cache=a.cache or os.path.join(tmp.name, "cache"), client=client, progress=not a.quiet) as r:
             stop = _every(60.0, lambda: (_sample_load(out), _partial(a, out, cases, {
                 "case": "new", "running": True, "stages": {k: dict(v) for k, v in r.stages.items()}})))
             try:
-                cases.append(run_case("new", r, ds, start, log))
+                cases.append(run_case("new", r, ds, start, log, json_path=a.json))
             finally:
                 stop.set()
         print_case(cases[-1])
         _partial(a, out, cases)
         if a.reference == "nocache":
             with Runner(cache=False, client=client, progress=not a.quiet) as r:
-                cases.append(run_case("reference: run cache disabled", r, ds, start, log))
+                cases.append(run_case("reference: run cache disabled", r, ds, start, log, json_path=a.json))
             print_case(cases[-1])
         if a.reference == "scaling":
             with Runner(cache=os.path.join(tmp.name, "cache-dem2d-rule"), client=client, progress=not a.quiet) as r:
                 cases.append(run_case(f"reference: dem2d's rule ({dem2d_steps} steps/1 %)", r, ds, start, log,
-                                      itt_options={"steps_to_reference": dem2d_steps}))
+                                      itt_options={"steps_to_reference": dem2d_steps}, json_path=a.json))
             print_case(cases[-1])
     finally:
         client.close()
@@ -231,7 +251,7 @@ def main():
         c1 = Client(cl1)
         try:
             with Runner(cache=os.path.join(tmp.name, "cache-serial"), client=c1, progress=not a.quiet) as r:
-                cases.append(run_case("reference: serial (1 worker)", r, ds, start, log))
+                cases.append(run_case("reference: serial (1 worker)", r, ds, start, log, json_path=a.json))
         finally:
             c1.close()
             cl1.close()
