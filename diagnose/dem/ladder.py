@@ -38,9 +38,9 @@ from asphalt_dem import replicates
 from ..core import Diagnosis as _RheologyDiagnosis
 from ..ranking import F_ALPHA, Step, decide
 from . import effects as E
-from .fitting import (MAX_ITER, START_TOL, Point, Problem, _finite, _moments, broyden_update, estimate_jitter,
-                      levenberg_marquardt, load_start, refresh_jacobian, rescore, scaling_start, secant_step,
-                      surrogate_fit)
+from .fitting import (MAX_ITER, START_TOL, Point, Problem, _finite, _moments, _surface,
+                      broyden_update, estimate_jitter, levenberg_marquardt, load_start, refresh_jacobian, rescore,
+                      scaling_start, secant_step, surrogate_fit)
 from .protocol import get_test
 from .runner import Runner
 
@@ -56,6 +56,17 @@ SCAN_STEPS = (-1.0, 1.0, 2.0, 3.0)
 SIGNATURE_ALPHA = 0.05
 #: moment-matching steps of the base factors at each scan point (the profile scan, :func:`profile_scan`)
 PROFILE_MATCH = 2
+#: a candidate's screening column is one run at this multiple of its parameter's difference step from its null
+#: (unless the parameter sets its own ``Param.screen_step``): one run's jitter does not shrink with the step,
+#: the effect's signal grows with it, and the score (n·R²) does not depend on the column's scale
+SCREEN_MULT = 2.0
+#: the score's base columns: a plane through the current model's runs within this distance of the current fit
+#: (fitted units, max norm; :func:`smooth_jacobian`)
+SMOOTH_RADIUS = 0.25
+SCORE_ON_PLANE = True
+#: the condition-level tests' floor of the within-condition scatter is the runs' jitter at tiny perturbations of
+#: the base factors (ln ± FINE_STEP: the response does not move, the crack paths do; :func:`estimate_fine_jitter`)
+FINE_STEP = 1e-3
 BASE = ("stiffness", "strength")
 
 
@@ -67,6 +78,7 @@ class DemStep(Step):
     per_specimen: list = field(default_factory=list)
     discrimination: str = ""
     resolution: dict = field(default_factory=dict)  # per component: the fit's RMS / the runs' jitter
+    screening: dict = field(default_factory=dict)  # how the candidates were scored (base columns, refit rule)
 
     @property
     def ladder_bic(self):
@@ -86,7 +98,8 @@ class DemStep(Step):
                 "rss": self.fit.rss, "factors": self.fit.model.public(self.fit.theta),
                 "stderr": dict(zip(self.fit.model.names, map(float, pub))),
                 "candidates": self.candidates, "skipped": self.skipped, "accepted": self.accepted,
-                "tie": self.tie, "discrimination": self.discrimination, "resolution": self.resolution, "rejected": self.rejected, "iterations": self.fit.iterations,
+                "tie": self.tie, "discrimination": self.discrimination, "resolution": self.resolution,
+                "screening": self.screening, "rejected": self.rejected, "iterations": self.fit.iterations,
                 "wall_s": round(self.wall_s, 3)}
 
 
@@ -229,10 +242,49 @@ def ladder_weights(prob, fit):
     return fit
 
 
+def screen_step(param, theta_j, lo, hi):
+    """A parameter's screening step at ``theta_j`` (its sign flipped where the bound is in the way)."""
+    h = param.screen_step if param.screen_step is not None else SCREEN_MULT * param.step
+    return h if lo <= theta_j + h <= hi else -h
+
+
+def smooth_jacobian(prob, fit, radius=SMOOTH_RADIUS):
+    """The current model's response near its fit from every run of it already made (the calibration's matched
+    start, jitter probe, Levenberg–Marquardt trials and difference columns; a refit's scan and trials): a plane
+    r(θ) ≈ a + J (θ − θ_fit) through the runs within ``radius`` by least squares (fitting._surface), as the
+    response-surface fit reads it. A finite-difference column at step 0.1 divides one run's jitter by 0.1 (a
+    0.1 % change moves a crack path and the peak by several %), so the base columns the score projects out are
+    mostly jitter; the plane averages it over the runs. Used where it resolves every slope at least as well as a
+    forward difference at the parameter's step does (the slopes' variance factor diag((XᵀX)⁻¹) ≤ 2/step², with at
+    least p + 2 runs; the difference points themselves are among the runs, so a plane through more runs can only
+    do better, up to the response's curvature within ``radius``). Returns (J, a, runs in the plane, "plane"), or
+    the fit's own finite-difference (J, r, n, "finite differences"). No runs."""
+    c = fit.theta
+    seen = {}
+    for m, q in prob.archive:
+        if (m == fit.model.string and q.ok and q.r.size == fit.point.r.size
+                and np.max(np.abs(q.theta - c)) <= radius + 1e-12):
+            seen.setdefault(tuple(np.round(q.theta, 12)), q)
+    pts = [rescore(prob, q) for q in seen.values()]
+    if len(pts) >= fit.k + 2:
+        a, J, _, XtXi, _ = _surface(pts, c)
+        fd = np.array([2.0 / p.step ** 2 for p in fit.model.params])
+        if np.all(np.isfinite(J)) and np.all(np.diag(XtXi)[1:] <= fd * (1 + 1e-9)):
+            return J, a, len(pts), "plane"
+    return fit.J, fit.point.r, len(pts), "finite differences"
+
+
 def _score(prob, fit, tokens, log=None):
     """Score every candidate token at the current fit: one batch of runs (one per new parameter and
-    specimen). Returns {token: dict} with model, θ at the null, extended Jacobian, GN start, statistics."""
-    r0, J0 = fit.point.r, fit.J
+    specimen, at its screening step: :func:`screen_step`). The base columns are the current model's smoothed
+    response (:func:`smooth_jacobian`), and a candidate's column is its run against that plane's value at the
+    fit (not against the fit's own run, whose jitter the column would otherwise carry with the opposite sign
+    and, regressed on the fit's residual, explain). Returns {token: dict} with model, θ at the null, extended
+    Jacobian, GN start, statistics."""
+    J0, ref, n_plane, how = smooth_jacobian(prob, fit)
+    # the residual scored: the plane's value at the fit (the runs' jitter averaged) where the runs determine one
+    r0 = ref if SCORE_ON_PLANE else fit.point.r
+    prob.score_base = {"jacobian": how, "runs": n_plane, "radius": SMOOTH_RADIUS}
     N = r0.size
     out, thetas, owners = {}, [], []
     for tok in tokens:
@@ -242,13 +294,13 @@ def _score(prob, fit, tokens, log=None):
         cols = []
         for j in range(fit.k, len(m2.params)):
             p = m2.params[j]
-            h = p.step if lo[j] <= th[j] + p.step <= hi[j] else -p.step
+            h = screen_step(p, th[j], lo[j], hi[j])
             t = th.copy()
             t[j] += h
             thetas.append((m2, t))
             owners.append((tok, h))
             cols.append(len(thetas) - 1)
-        out[tok] = {"model": m2, "theta": th, "cols": cols}
+        out[tok] = {"model": m2, "theta": th, "cols": cols, "screen_steps": [owners[c][1] for c in cols]}
     # one batch over all candidates (models differ, so group the jobs by model)
     jobs, slices = [], []
     for m2, t in thetas:
@@ -276,7 +328,7 @@ def _score(prob, fit, tokens, log=None):
             if not pt.ok:
                 bad.extend(pt.refused)
                 continue
-            cols.append((pt.r - r0) / h)
+            cols.append((pt.r - ref) / h)
         k = len(info["cols"])
         if bad or not cols:
             info.update(score=0.0, k=k, p=1.0, pooled_p=1.0, cl=None, dbic=math.inf,
@@ -298,6 +350,37 @@ def _score(prob, fit, tokens, log=None):
         if cl is not None:  # the test on the kinds the signature names replaces the pooled score's p
             info["p"] = cl["p"]
     return out
+
+
+def estimate_fine_jitter(prob, fit, step=FINE_STEP, desc="base"):
+    """The runs' own jitter at tiny perturbations: two runs at θ ± ``step`` (alternate signs per parameter) and
+    the fit's run give the second difference e = (r₊ + r₋)/2 − r₀ per component, SD √(mean e² / 1.5) (percent).
+    The calibration's probe (fitting.estimate_jitter, ±0.1) also carries the response's curvature over ±10 %:
+    measured on the planted mortar:ageing_h set, pre-peak 11 % there against 2.9 % from runs at ×(1 ± 1e-3) of
+    the same base (peak load 3.9 against 4.9 %), so a floor at the coarse probe hid a pre-peak trend of ±4 %
+    across the conditions. 2 runs per specimen. Sets ``prob.noise.jitter_fine``; None when a run is refused."""
+    th = fit.theta
+    sgn = np.array([1.0 if j % 2 == 0 else -1.0 for j in range(len(th))])
+    lo, hi = fit.model.bounds()
+    pts = prob.evaluate(fit.model, [np.clip(th + step * sgn, lo, hi), np.clip(th - step * sgn, lo, hi)],
+                        desc=f"{desc}: fine jitter probe")
+    if not all(p.ok for p in pts):
+        return None
+    comp = {c: [] for c in prob.test.components}
+    for k, ms in enumerate(prob.ds.specimens):
+        a = prob.test.residual_parts(ms, fit.point.results[k])
+        b = prob.test.residual_parts(ms, pts[0].results[k])
+        c = prob.test.residual_parts(ms, pts[1].results[k])
+        for name in comp:
+            comp[name].extend((0.5 * (b[name] + c[name]) - a[name]).tolist())
+    jit = {c: float(np.sqrt(np.mean(np.square(v)) / 1.5)) if v else 0.0 for c, v in comp.items()}
+    prob.noise.jitter_fine = jit
+    return jit
+
+
+def _cl_jitter(prob):
+    """The condition-level tests' jitter floor per component (percent): the fine probe's where measured."""
+    return getattr(prob.noise, "jitter_fine", None) or prob.noise.jitter or {}
 
 
 def _kind_rows(prob, results):
@@ -350,7 +433,7 @@ def condition_level(prob, rows, r0, J0, cols, kinds):
     gid = np.empty(S, int)
     for g, idx in enumerate(groups):
         gid[idx] = g
-    jit = prob.noise.jitter or {}
+    jit = _cl_jitter(prob)
     w, s2 = [], {}
     for i, q in enumerate(kinds):
         aq = a[i * S:(i + 1) * S]
@@ -377,7 +460,7 @@ def _within(prob, cl, a):
     """Per kind, the within-condition variance of the kind-level residual ``a`` (at least the run jitter)."""
     S, dfw = cl["n_specimens"], cl["df"][1]
     gid = cl["_gid"]
-    jit = prob.noise.jitter or {}
+    jit = _cl_jitter(prob)
     w = []
     for i, q in enumerate(cl["kinds"]):
         aq = a[i * S:(i + 1) * S]
@@ -483,13 +566,24 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                     "predicted_delta_bic": (round(sc[t]["dbic"], 3) if math.isfinite(sc[t]["dbic"]) else None),
                     "bic": (step.ladder_bic + sc[t]["dbic"]) if math.isfinite(sc[t]["dbic"]) else None,
                     "error": None, "from": "score step", "refit": False,
-                    "pooled_score_p": sc[t]["pooled_p"],
+                    "pooled_score_p": sc[t]["pooled_p"], "screen_steps": sc[t]["screen_steps"],
                     **({"condition_level": {k: v for k, v in sc[t]["cl"].items() if k != "w" and k[0] != "_"}}
                        if sc[t]["cl"] is not None else {}),
                     **({"note": sc[t]["note"]} if sc[t]["note"] else {})} for t in order}
         # worth a refit: a predicted BIC fall, on the kinds the candidate is tested on where it has that test
         tofit = [t for t in order if math.isfinite(sc[t]["dbic"])
                  and (sc[t]["cl"]["predicted_delta_bic"] if sc[t]["cl"] is not None else sc[t]["dbic"]) < 0][:refit_top]
+        # ... and, where the fit is clearly unexplained — its error above the replicate scatter AND its residual
+        # above the runs' own resolution — the best-ranked candidates up to refit_top whatever their predicted
+        # BIC: a one-run screening column at a kink or through the runs' jitter can predict no fall for an effect
+        # that its refit (profile scan, Levenberg–Marquardt on its own runs) finds; the gates decide (measured:
+        # the full-size benchmark, base 14.6 % peak error against 7.5 % scatter, interface:rap never refitted)
+        clearly_off = prob.noise.available and not within_scatter(step.error, prob.noise) and not at_res
+        if clearly_off:
+            tofit += [t for t in order if t not in tofit and math.isfinite(sc[t]["dbic"])][:max(refit_top - len(tofit), 0)]
+        step.screening = {**getattr(prob, "score_base", {}), "screen_mult": SCREEN_MULT,
+                          "refit_rule": ("clearly above the scatter and the runs' resolution: the top "
+                                         f"{refit_top} refitted" if clearly_off else "predicted BIC fall")}
         if at_scatter:
             tofit = [t for t in tofit if sc[t]["p"] < F_ALPHA]
             if not tofit:
@@ -518,7 +612,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             # null; the refit starts from the best point (with a fresh finite-difference Jacobian there)
             lo, hi = m2.bounds()
             scan = []
-            for mult in SCAN_STEPS:
+            for mult in (E.make(t, prob.ds).scan_steps or SCAN_STEPS):
                 th = info["theta"].copy()
                 for j in range(fit.k, len(m2.params)):
                     th[j] += mult * m2.params[j].step
@@ -677,6 +771,9 @@ def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, d
         # score p = 0.83, the LM base names it, error 15.6 → 4.9 %)
         base = levenberg_marquardt(prob, model, th0, start=p0, max_iter=max_iter, log=log, desc="base")
         base = ladder_weights(prob, base)
+        jf = estimate_fine_jitter(prob, base)
+        if log and jf:
+            log("base: run jitter at ×(1 ± 1e-3) (%): " + ", ".join(f"{c} {v:.2g}" for c, v in jf.items()))
         steps = run_ladder(prob, base, refit_top=refit_top, max_steps=max_steps, exclude=tuple(exclude),
                            max_iter=max_iter, log=log)
     finally:

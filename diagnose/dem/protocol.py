@@ -478,12 +478,13 @@ class Noise:
     jitter: dict = field(default_factory=dict)  # the runs' own jitter per component (percent), once probed
     replicate_scales: dict = field(default_factory=dict)
     ladder_scales: dict = field(default_factory=dict)  # the diagnosis' scales (the base's own residual RMS)
+    jitter_fine: dict = field(default_factory=dict)  # the runs' jitter at tiny perturbations (the ladder's probe)
 
     def to_json(self):
         return {"available": self.available, "peak_load_pct": self.peak_load_pct, "curve_pct": self.curve_pct,
                 "displacement_at_peak_pct": self.displacement_at_peak_pct,
                 "residual_sd": self.scales, "replicate_sd": self.replicate_scales or self.scales,
-                "run_jitter_sd": self.jitter, "ladder_sd": self.ladder_scales, "dof": self.dof, "n_groups": self.n_groups,
+                "run_jitter_sd": self.jitter, "run_jitter_fine_sd": self.jitter_fine, "ladder_sd": self.ladder_scales, "dof": self.dof, "n_groups": self.n_groups,
                 "n_specimens": self.n_specimens, "note": self.note}
 
 

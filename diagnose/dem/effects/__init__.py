@@ -17,6 +17,7 @@ The two base factors every diagnosis fits, ``stiffness`` and ``strength``, are e
 from __future__ import annotations
 
 import copy
+import dataclasses
 import importlib
 import math
 import pkgutil
@@ -40,6 +41,9 @@ class Param:
     step: float = 0.05  # finite-difference step (in the fitted units)
     log_factor: bool = True  # value v means a factor exp(v)
     unit: str = ""
+    #: the ladder's screening step (fitted units, its sign the side screened): None = the ladder's default,
+    #: ``diagnose.dem.ladder.SCREEN_MULT`` × ``step`` (a per-parameter setting for an effect that needs its own)
+    screen_step: float | None = None
 
     def public(self, v):
         """What the JSON reports: the factor exp(v) for a log factor, v otherwise."""
@@ -55,6 +59,9 @@ class Effect:
     #: the residual components (the test's ``components``) its signature names: the ladder tests a candidate
     #: on these at the condition level; () = all components pooled
     kinds = ()
+    #: the refit's start scan, in multiples of each parameter's difference step from its null; None = the
+    #: ladder's ``SCAN_STEPS`` (a per-effect setting: an interface is scanned on both sides)
+    scan_steps = None
     verdict = ""
     takes_column = False
 
@@ -72,8 +79,7 @@ class Effect:
 
     @property
     def params(self):
-        return [Param(p.name.replace("COL", self.column or "COL"), p.null, p.lo, p.hi, p.step, p.log_factor, p.unit)
-                for p in self.PARAMS]
+        return [dataclasses.replace(p, name=p.name.replace("COL", self.column or "COL")) for p in self.PARAMS]
 
     PARAMS = ()
 

@@ -21,4 +21,5 @@ class ColumnEffect(Effect):
     @property
     def params(self):
         return [Param(p.name.replace("COL", self.column or "COL"), 0.0, -3.0 / self.span, 3.0 / self.span,
-                      0.15 / self.span, False, f"1/{self.column}") for p in self.PARAMS]
+                      0.15 / self.span, False, f"1/{self.column}",
+                      None if p.screen_step is None else p.screen_step / self.span) for p in self.PARAMS]

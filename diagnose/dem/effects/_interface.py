@@ -11,6 +11,10 @@ class Interface(Effect):
     CLASS = ""
     PHASE = 0
     PHASE_NAME = ""
+    # the refit's start scan on both sides of the null, in difference steps (−0.3 ln each: 1.82, 1.35 | 0.74,
+    # 0.55, 0.41): a stronger interface acts until the mortar limits the crack, so its optimum may lie beyond
+    # one step to the strong side (planted × 2 in the hidden-effect matrix)
+    scan_steps = (-2.0, -1.0, 1.0, 2.0, 3.0)
 
     def needs(self, dataset):
         if not dataset.has_phase(self.PHASE):
