@@ -558,6 +558,10 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
         step.resolution = res_ratio
         # the shortcut "at the scatter" holds only where the fit is also at the runs' own resolution
         at_scatter = at_scatter and at_res
+        if not prob.noise.jitter_fine:  # once, at the calibrated base, where the ladder first scores
+            jf = estimate_fine_jitter(prob, fit)
+            if log and jf:
+                log("base: run jitter at ×(1 ± 1e-3) (%): " + ", ".join(f"{c} {v:.2g}" for c, v in jf.items()))
         sc = _score(prob, fit, toks, log=log)
         # a candidate tested on its signature's kinds is ranked by that test, the others by the pooled BIC
         order = sorted(sc, key=lambda t: (sc[t]["p"] if sc[t]["cl"] is not None else 1.0, sc[t]["dbic"]))
@@ -771,9 +775,6 @@ def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, d
         # score p = 0.83, the LM base names it, error 15.6 → 4.9 %)
         base = levenberg_marquardt(prob, model, th0, start=p0, max_iter=max_iter, log=log, desc="base")
         base = ladder_weights(prob, base)
-        jf = estimate_fine_jitter(prob, base)
-        if log and jf:
-            log("base: run jitter at ×(1 ± 1e-3) (%): " + ", ".join(f"{c} {v:.2g}" for c, v in jf.items()))
         steps = run_ladder(prob, base, refit_top=refit_top, max_steps=max_steps, exclude=tuple(exclude),
                            max_iter=max_iter, log=log)
     finally:
