@@ -5,8 +5,8 @@ A bonded-disk run is chaotic in its parameters: each θ gives the smooth respons
 displacement at peak 20 %, post-peak 20 %). The fake "measured" curves are one run at the planted θ* plus 2 %
 specimen scatter, on five RAP contents × 2 replicates; an interface-like effect lowers each specimen's peak in
 proportion to its RAP content. The screening must see a planted effect of a size the condition means resolve
-(× 0.6 on the RAP-mortar bonds, −12 % peak at 40 % RAP against 6 % jitter) and not call one on a null set more
-often than its level says. The screening before 2026-12-16 (base columns by one-run finite differences at step
+(× 0.6 on the RAP-mortar bonds: −31 % peak at 40 % RAP, of which the base's strength absorbs the mean, against
+6 % jitter per run) and not call one on a null set more often than its level says. The screening before 2026-12-16 (base columns by one-run finite differences at step
 0.1, candidate column at its difference step against the fit's own run) scored the same planted draws far less
 often: the test compares the two on the same draws, so it fails when the smoothed base columns, the larger
 screening step or the plane-referenced candidate column are undone.
