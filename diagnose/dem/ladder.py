@@ -43,6 +43,7 @@ from .fitting import (MAX_ITER, START_TOL, Point, Problem, _finite, _moments, br
                       surrogate_fit)
 from .protocol import get_test
 from .runner import Runner
+from .twins import twin_refits
 
 #: the error is "at the replicate scatter" when both contract measures are within this factor of it
 SCATTER_FACTOR = replicates.AT_SCATTER
@@ -448,6 +449,28 @@ def profile_scan(prob, model, thetas, desc="scan", n_match=PROFILE_MATCH):
     return pts, best
 
 
+def _with_twins(prob, fit, sc, at_res, cand, refits, log=None):
+    """The refits with every twin-profile test (:func:`diagnose.dem.twins.twin_refits`) in place of the same
+    candidate's Levenberg–Marquardt refit (kept in its JSON row as ``lm_refit``). Not run where a refit already
+    passes the BIC margin, the F test and its signature gate (the step names that one; the post-peak effects
+    are tried again at the next step)."""
+    from ..ranking import BIC_MARGIN
+
+    if any(ci["delta_bic"] < -BIC_MARGIN and ci["F_p"] < F_ALPHA
+           and ci.get("condition_level_refit", {"p": 0.0})["p"] < SIGNATURE_ALPHA for _, _, ci in refits):
+        return refits
+    tw = twin_refits(prob, fit, sc, at_res, cand, log=log)
+    if not tw:
+        return refits
+    names = {x[0] for x in tw}
+    for t, _, ci in refits:
+        if t in names:
+            cand[t]["lm_refit"] = {k: v for k, v in ci.items() if k in ("delta_bic", "F_p", "factors", "error")}
+    for t, _, ci in tw:
+        cand[t].update(ci)
+    return [x for x in refits if x[0] not in names] + tw
+
+
 def _gn_rss(J, r):
     """RSS after the (unconstrained) Gauss–Newton step of the linearisation."""
     delta = np.linalg.lstsq(J, -r, rcond=None)[0]
@@ -554,6 +577,9 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                 cinfo["condition_level_refit"] = refit_condition_level(prob, rows, info["cl"], f2.point.r, dk)
             cand[t].update(cinfo)
             refits.append((t, f2, cinfo))
+        # a post-peak effect is tested by its twin profile where the fit is above the runs' resolution
+        # (diagnose.dem.twins: jitter-averaged runs, the base re-matched alike); its numbers replace a refit's
+        refits = _with_twins(prob, fit, sc, at_res, cand, refits, log)
         step.candidates = list(cand.values())
         # the signature gate: an effect tested on its signature's kinds at the condition level must explain its
         # signature there with its refit's own runs — a pooled gain that the condition-level residual on those
@@ -619,6 +645,8 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             nulls = f2.model.null()
             z = max((abs(f2.theta[j] - nulls[j]) / sd_fit[j] if sd_fit[j] > 0 else math.inf)
                     for j in range(fit.k, f2.k))
+            if "wald_z_profile" in chosen[2]:  # a twin-profile test: the profile's own z (diagnose.dem.twins)
+                z = chosen[2]["wald_z_profile"]
             chosen[2].update(wald_z=float(z), stderr=dict(zip(f2.model.names[fit.k:], map(float, pub_sd[fit.k:]))))
             cand[chosen[0]].update(wald_z=chosen[2]["wald_z"], stderr=chosen[2]["stderr"])
             if not z >= WALD_Z:

@@ -22,6 +22,10 @@ class Friction(Effect):
     meaning = "the friction of broken bonds and new contacts (every class) × a factor"
     signature = "post-peak load too high or too low at the right peak"
     kinds = ("post_peak",)  # the residual components the signature names
+    #: tested by the twin profile (diagnose.dem.twins) at these multiples of its difference step from the null:
+    #: its one-run difference column is the post-peak jitter over the step, and the base's run is the luckiest of
+    #: its fit's (docs/diagnose_dem.md "Post-peak effects")
+    twin_scan = (-2.0, 2.0, 4.0)
     verdict = "the friction of the cracked faces carries a different share of the post-peak load"
     PARAMS = (Param("friction", 0.0, math.log(0.05), math.log(5.0), 0.3),)
 

@@ -25,6 +25,10 @@ class Softening(Effect):
                "(bilinear cohesive law; ratio 1 = the brittle bond)")
     signature = "post-peak displacements too short at the right peak: the curve drops where the lab's declines"
     kinds = ("post_peak",)  # the residual components the signature names
+    #: tested by the twin profile (diagnose.dem.twins) at these multiples of its difference step from the null:
+    #: its one-run difference column is the post-peak jitter over the step, and the base's run is the luckiest of
+    #: its fit's (docs/diagnose_dem.md "Post-peak effects")
+    twin_scan = (1.0, 2.0, 3.0)
     verdict = ("the bonds break too brittlely: the mortar's cracks have a fracture energy to spend (a process "
                "zone) that brittle bonds do not have")
     PARAMS = (Param("softening_ratio", 0.0, 0.0, math.log(1e4), 0.7),)
