@@ -40,8 +40,9 @@ TWIN_SIGNS = ((1, 1), (1, -1), (-1, 1), (-1, -1))
 #: the current fit's factors)
 TWIN_MATCH = 1
 #: the ladder runs the twin test only when enabled: off by default (measured, docs/diagnose_dem.md "Post-peak
-#: effects": on the planted friction and softening sets it names neither, and on the DEM-free test it names a
-#: null set in 1 of 12 draws); ASPHALT_DEM_TWINS=1 in the environment turns it on
+#: effects": on the planted friction and softening sets it names neither — its pooled gains there come with no
+#: post-peak gain, signature p = 1, and the signature gate sets them aside — and on the DEM-free test it names a
+#: null set in 1 of 16 draws); ASPHALT_DEM_TWINS=1 in the environment turns it on
 ENABLED = os.environ.get("ASPHALT_DEM_TWINS", "") not in ("", "0")
 
 
