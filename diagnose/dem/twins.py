@@ -6,9 +6,10 @@ hide a post-peak effect that the curves do carry (measured, docs/diagnose_dem.md
 
 * its finite-difference column at the null (one run at ``Param.step``) is the run's jitter divided by the step;
 * the calibrated base is the luckiest of the runs its fit visited (Levenberg–Marquardt keeps the lowest RSS):
-  on the planted-friction set the base's run scored RSS 85 where its jitter-averaged response at the
-  moment-matched factors scores far more, so any other single run — a scan point, a refit's trial — pays for
-  the base's luck (every scan point of ``friction`` and ``softening`` was 2× worse than the base).
+  on the planted-friction set the base's run (stiffness 0.963, strength 1.66) scored RSS 85 where the run at
+  the moment-matched factors (0.727, 1.421; the jitter-averaged best base is 0.712, 1.404) scored 222, so any
+  other single run — a scan point, a refit's trial — pays for the base's luck (on the planted-softening set every single-run scan point of ``friction`` scored 1.9–3.3× the
+  base's RSS).
 
 The twin profile compares like with like. Every model point is the mean residual of ``len(TWIN_SIGNS)`` runs at
 the base factors shifted by ±``TWIN_STEP`` (ln) in a ± pattern (the linear response cancels in the mean; the
