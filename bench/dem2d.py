@@ -282,6 +282,9 @@ def case_softening_cost(n_side, steps, repeats, reference):
                  reference_commit=REF_COMMIT if name == "reference" else None) for name, s in systems.items()]
 
 
+ITT_RATE_MM_MIN = 50.0
+
+
 def case_itt(diameter_mm, disk_mm, threads, steps_per_disk=None):
     from dem2d.itt import run_itt
 
@@ -291,7 +294,9 @@ def case_itt(diameter_mm, disk_mm, threads, steps_per_disk=None):
     if steps_per_disk:
         kw["steps_to_reference"] = int(steps_per_disk * n_across)
     t = time.perf_counter()
-    summ, run = run_itt(sp, None, progress=False, threads=threads, **kw)
+    # at the IDEAL-CT's 50 mm/min: at run_itt's default 1 mm/min the default preset's mortar relaxes faster than
+    # its bonds load and this 100 mm disc flows to an overlap blow-up at 3.3 % travel without cracking
+    summ, run = run_itt(sp, None, progress=False, threads=threads, rate_mm_min=ITT_RATE_MM_MIN, **kw)
     w = time.perf_counter() - t
     m = int(np.count_nonzero(run.sys.cflag >= 0))
     tag = f"_{steps_per_disk}spd" if steps_per_disk else "_default"
@@ -300,7 +305,8 @@ def case_itt(diameter_mm, disk_mm, threads, steps_per_disk=None):
             "particle_steps_per_s": summ["n_disks"] * summ["steps"] / w, "threads": threads,
             "peak_load_kN": summ["peak_load_kN"], "its_MPa": summ["its_MPa"],
             "displacement_at_peak_mm": summ["displacement_at_peak_mm"],
-            "steps_to_reference": summ["scaling"]["steps_per_1pct_diameter_travel"]}
+            "steps_to_reference": summ["scaling"]["steps_per_1pct_diameter_travel"], "rate_mm_min": ITT_RATE_MM_MIN,
+            "stop_reason": summ.get("stop_reason")}
 
 
 def softening_itt(ratios=(None, 1.0, 10.0, 100.0, 1000.0), diameter_mm=30.0, disk_mm=0.5, seed=3):

@@ -148,7 +148,10 @@ class IttRun:
             self.ctrl.update(s)
             d0 = s.plate_travel()
             s.mean_load()  # reset the averaging
-            s.step(self.chunk)
+            try:
+                s.step(self.chunk)
+            except SimulationError as e:
+                raise SimulationError(self._why_blow_up(str(e))) from None
             # the curve point: load averaged over the chunk, at the chunk's mean plate travel
             self.disp.append(0.5 * (d0 + s.plate_travel()))
             self.force.append(s.mean_load())
@@ -168,6 +171,23 @@ class IttRun:
                 self.done, self.stop_reason = True, f"reached max_steps = {self.max_steps}"
             elif self.disp[-1] >= self.max_travel:
                 self.done, self.stop_reason = True, f"plate travel reached {self.max_travel * 1e3:.3g} mm"
+
+    def _why_blow_up(self, msg):
+        """The engine's blow-up message, with the cause a user can act on when the disc flows instead of
+        cracking: an overlap blow-up while the load is still near its peak (the mortar's Burgers contacts relax
+        at this loading rate, and nothing stops the plates pressing disks into each other)."""
+        if "contact overlap" not in msg or not self.force:
+            return msg
+        pk = self.force[self.peak_i]
+        f = self.force[-1]
+        if pk <= 0 or f < 0.9 * pk:
+            return msg
+        travel_pct = 100.0 * self.disp[-1] / self.sys.diameter
+        return (f"{msg}. The disc flows instead of cracking: the load is still {100 * f / pk:.0f} % of its peak at "
+                f"{self.disp[-1] * 1e3:.3g} mm of plate travel ({travel_pct:.1f} % of the diameter) at "
+                f"{self.rate_lab * 6e4:g} mm/min, so the mortar's Burgers contacts relax faster than the bonds load. "
+                "Fix: load faster (--rate-mm-min, e.g. the IDEAL-CT's 50) or give the mortar-bearing classes a "
+                "compressive hard core (\"core_overlap_fraction\": 0.2 in each class, docs/dem2d.md)")
 
     def _sustained(self, dpk):
         """The load has stayed below the stop fraction over a travel of 10 % of the travel at the peak (not a

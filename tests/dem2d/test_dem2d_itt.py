@@ -174,3 +174,22 @@ def test_mass_scaling_is_explicit(tiny):
     sc = s["scaling"]
     assert sc["mass_scale"] == 4.0 and sc["viscosity_factor"] == pytest.approx(1 / sc["time_scale"])
     assert sc["lab_time_equivalent_s"] == pytest.approx(sc["simulated_time_s"] * sc["time_scale"])
+
+
+def test_overlap_blow_up_near_the_peak_says_the_disc_flows():
+    """An overlap blow-up while the load is still near its peak is a disc that flows (the mortar relaxes faster
+    than the bonds load): the error names the two fixes; a blow-up after the load has dropped keeps the
+    engine's own message."""
+    from dem2d.itt import IttRun
+
+    run = IttRun(make_disc_specimen(12.0, 0.5, rap_pct=0, seed=1, grain_mm=(1.2, 2.5)), prm.load_params(),
+                 rate_mm_min=1.0)
+    engine_msg = "blow-up at step 10: contact overlap 0.50 radii (bound 0.5); lower the time step or the loading rate"
+    run.disp, run.force, run.peak_i = [0.0, 1e-4, 3e-4], [0.0, 1000.0, 980.0], 1
+    msg = run._why_blow_up(engine_msg)
+    assert msg.startswith(engine_msg) and "flows instead of cracking" in msg
+    assert "98 % of its peak" in msg and "--rate-mm-min" in msg and "core_overlap_fraction" in msg
+    assert "2.5 % of the diameter" in msg  # 0.3 mm of a 12 mm disc
+    run.force = [0.0, 1000.0, 500.0]  # cracked: the load fell, the overlap is something else
+    assert run._why_blow_up(engine_msg) == engine_msg
+    assert run._why_blow_up("blow-up at step 3: velocity 1e9 m/s") == "blow-up at step 3: velocity 1e9 m/s"
