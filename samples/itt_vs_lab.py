@@ -23,6 +23,7 @@ OUT_DIR/cache (a rerun is free).
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import math
 import sys
@@ -93,6 +94,11 @@ def binders(data, out):
     return res
 
 
+def fracture_energies(params):
+    """{class: G_f (J/m²)} of the classes of a resolved parameter set that carry softening bonds."""
+    return {c: float(v["fracture_energy_J_m2"]) for c, v in params["classes"].items() if "fracture_energy_J_m2" in v}
+
+
 def energy_transfer(jobs, ref_gf, ratio):
     """The jobs with each mortar-bearing class's fracture energy set to the calibration's (J/m²), at least this
     lane's own snap-back minimum (× the effect's margin): G_f a material property carried from lane 1 STOA, where
@@ -101,7 +107,7 @@ def energy_transfer(jobs, ref_gf, ratio):
 
     out = []
     for j in jobs:
-        p = json.loads(json.dumps(j.params))
+        p = copy.deepcopy(j.params)
         for c, gf in ref_gf.items():
             cl = p["classes"].get(c)
             if cl is None or "fracture_energy_J_m2" not in cl:
@@ -476,20 +482,21 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
     theta = dict(zip(model.names, map(float, fit_theta)))
     rows, per_spec = [], {}
     setup = {}
-    # the calibrated fracture energy per mortar-bearing class (J/m², the first calibration specimen's run):
-    # what --softening-transfer energy carries to the predictions instead of the ratio to each lane's minimum
-    ref_gf = {c: float(v["fracture_energy_J_m2"]) for c, v in prob.jobs(model, fit_theta)[0].params["classes"].items()
-              if "fracture_energy_J_m2" in v}
     for key in conds:  # every condition's jobs first, so the cluster runs them side by side
         lane, ltoa = key
         dsk = ds if key == (1, 0) else dataset_for(curves_csv, secs, stats[key]["specimens"])
         b = bnd[(lane, PAV_FOR[ltoa])]
         st = start_params(b, note=f"lane {lane} {'LTOA (pav 20)' if ltoa else 'STOA (pav 0)'} binder → mortar", soft=soft)
         pk = Problem(dsk, st, runner, test=pooled_itt(dsk, ITT_OPTIONS))
-        jobs = pk.jobs(model, fit_theta)
-        if key != (1, 0) and a.softening_transfer == "energy" and "softening_ratio" in model.names:
-            jobs = energy_transfer(jobs, ref_gf, math.exp(theta["softening_ratio"]))
-        setup[key] = (dsk, b, jobs)
+        setup[key] = (dsk, b, pk.jobs(model, fit_theta))
+    if a.softening_transfer == "energy" and "softening_ratio" in model.names:
+        # the calibrated fracture energy per mortar-bearing class (J/m², lane 1 STOA's first specimen) carried to
+        # the predictions instead of the ratio to each lane's minimum
+        ref_gf = fracture_energies(setup[(1, 0)][2][0].params)
+        for key in conds:
+            if key != (1, 0):
+                dsk, b, jobs = setup[key]
+                setup[key] = (dsk, b, energy_transfer(jobs, ref_gf, math.exp(theta["softening_ratio"])))
     all_jobs = [j for key in conds for j in setup[key][2]]
     all_res = iter(run_lab_jobs(runner, all_jobs, f"{name}: predictions"))
     for key in conds:
@@ -506,9 +513,7 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
             row["energy_closure_pct"] = e0["closure_pct"]
             row["energy_from"] = f"{dsk.specimens[0].specimen}'s run, to its end ({e0['stop_reason']})"
         row["softening_transfer"] = a.softening_transfer if "softening_ratio" in model.names else None
-        row["fracture_energy_by_class_J_m2"] = {c: float(v["fracture_energy_J_m2"])
-                                                for c, v in jobs[0].params["classes"].items()
-                                                if "fracture_energy_J_m2" in v} if jobs else {}
+        row["fracture_energy_by_class_J_m2"] = fracture_energies(jobs[0].params)
         row.update({"lane": lane, "ltoa": ltoa, "role": "calibration" if key == (1, 0) else "prediction",
                     "scatter_peak_load_pct": stats[key]["scatter_peak_load_pct"], "n_specimens": len(ids),
                     "measured_peak_load_kN": float(np.mean([lab_by_id[i]["peak_kN"] for i in ids])),
