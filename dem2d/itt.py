@@ -176,7 +176,7 @@ class IttRun:
         """The engine's blow-up message, with the cause a user can act on when the disc flows instead of
         cracking: an overlap blow-up while the load is still near its peak (the mortar's Burgers contacts relax
         at this loading rate, and nothing stops the plates pressing disks into each other)."""
-        if "contact overlap" not in msg or not self.force:
+        if "contact overlap" not in msg:
             return msg
         pk = self.force[self.peak_i]
         f = self.force[-1]
