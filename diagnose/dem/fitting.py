@@ -267,6 +267,30 @@ class Fit:
 JITTER_STEP = 0.1
 
 
+def jitter_probe(problem, model, point, step, desc):
+    """Two runs at θ ± ``step`` (opposite signs for alternate parameters, clipped to the bounds) around ``point``:
+    (per specimen {component: second difference e = (r₊ + r₋)/2 − r₀}, {component: SD √(mean e² / 1.5)}), in
+    percent; None when a run is refused. Independent jitter σ per run gives var e = 1.5 σ²."""
+    th = point.theta
+    sgn = np.array([1.0 if j % 2 == 0 else -1.0 for j in range(len(th))])
+    lo, hi = model.bounds()
+    pts = problem.evaluate(model, [np.clip(th + step * sgn, lo, hi), np.clip(th - step * sgn, lo, hi)], desc=desc)
+    if not all(p.ok for p in pts) or not point.ok:
+        return None
+    test = problem.test
+    parts = []
+    for k, ms in enumerate(problem.ds.specimens):
+        a = test.residual_parts(ms, point.results[k])
+        b = test.residual_parts(ms, pts[0].results[k])
+        c = test.residual_parts(ms, pts[1].results[k])
+        parts.append({n: 0.5 * (b[n] + c[n]) - a[n] for n in test.components})
+    sd = {}
+    for n in test.components:
+        v = [x for e in parts for x in np.ravel(e[n]).tolist()]
+        sd[n] = float(np.sqrt(np.mean(np.square(v)) / 1.5)) if v else 0.0
+    return parts, sd
+
+
 def estimate_jitter(problem, model, point, log=None, desc="calibrate"):
     """The runs' own jitter: a bonded-disk specimen breaks bond by bond, so a tiny parameter change can move a
     crack path and the peak. Two runs at θ ± δ (δ = ``JITTER_STEP`` on every parameter, opposite signs for
@@ -274,30 +298,11 @@ def estimate_jitter(problem, model, point, log=None, desc="calibrate"):
     variance is 1.5 σ² for independent jitter σ per run. The jitter of each residual component (percent)
     is added in quadrature to the replicate scale, so that neither a fit nor an effect is credited with
     what the runs' resolution decides. Updates ``problem.scales`` and ``problem.noise.jitter``."""
-    th = point.theta
-    sgn = np.array([1.0 if j % 2 == 0 else -1.0 for j in range(len(th))])
-    lo, hi = model.bounds()
-    tp = np.clip(th + JITTER_STEP * sgn, lo, hi)
-    tm = np.clip(th - JITTER_STEP * sgn, lo, hi)
-    pts = problem.evaluate(model, [tp, tm], desc=f"{desc}: jitter probe")
-    if not all(p.ok for p in pts) or not point.ok:
+    probe = jitter_probe(problem, model, point, JITTER_STEP, desc=f"{desc}: jitter probe")
+    if probe is None:
         return None
-    test = problem.test
-    comp = {c: [] for c in test.components}
-    for k, ms in enumerate(problem.ds.specimens):
-        a = test.residual_parts(ms, point.results[k])
-        b = test.residual_parts(ms, pts[0].results[k])
-        c = test.residual_parts(ms, pts[1].results[k])
-        for name in comp:
-            comp[name].extend((0.5 * (b[name] + c[name]) - a[name]).tolist())
-    jit = {c: float(np.sqrt(np.mean(np.square(v)) / 1.5)) if v else 0.0 for c, v in comp.items()}
     # the realised second differences, per specimen and component (percent): the covariance's jitter term
-    problem.jitter_parts = []
-    for k, ms in enumerate(problem.ds.specimens):
-        a = test.residual_parts(ms, point.results[k])
-        b = test.residual_parts(ms, pts[0].results[k])
-        c = test.residual_parts(ms, pts[1].results[k])
-        problem.jitter_parts.append({n: 0.5 * (b[n] + c[n]) - a[n] for n in test.components})
+    problem.jitter_parts, jit = probe
     rep = dict(problem.noise.scales)
     problem.noise.jitter = jit
     problem.noise.replicate_scales = rep

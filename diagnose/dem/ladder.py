@@ -39,8 +39,8 @@ from ..core import Diagnosis as _RheologyDiagnosis
 from ..ranking import F_ALPHA, Step, decide
 from . import effects as E
 from .fitting import (MAX_ITER, START_TOL, Point, Problem, _finite, _moments, _surface,
-                      broyden_update, estimate_jitter, levenberg_marquardt, load_start, refresh_jacobian, rescore,
-                      scaling_start, secant_step, surrogate_fit)
+                      broyden_update, estimate_jitter, jitter_probe, levenberg_marquardt, load_start,
+                      refresh_jacobian, rescore, scaling_start, secant_step, surrogate_fit)
 from .protocol import get_test
 from .runner import Runner
 from .twins import twin_refits
@@ -360,21 +360,10 @@ def estimate_fine_jitter(prob, fit, step=FINE_STEP, desc="base"):
     measured on the planted mortar:ageing_h set, pre-peak 11 % there against 2.9 % from runs at ×(1 ± 1e-3) of
     the same base (peak load 3.9 against 4.9 %), so a floor at the coarse probe hid a pre-peak trend of ±4 %
     across the conditions. 2 runs per specimen. Sets ``prob.noise.jitter_fine``; None when a run is refused."""
-    th = fit.theta
-    sgn = np.array([1.0 if j % 2 == 0 else -1.0 for j in range(len(th))])
-    lo, hi = fit.model.bounds()
-    pts = prob.evaluate(fit.model, [np.clip(th + step * sgn, lo, hi), np.clip(th - step * sgn, lo, hi)],
-                        desc=f"{desc}: fine jitter probe")
-    if not all(p.ok for p in pts):
+    probe = jitter_probe(prob, fit.model, fit.point, step, desc=f"{desc}: fine jitter probe")
+    if probe is None:
         return None
-    comp = {c: [] for c in prob.test.components}
-    for k, ms in enumerate(prob.ds.specimens):
-        a = prob.test.residual_parts(ms, fit.point.results[k])
-        b = prob.test.residual_parts(ms, pts[0].results[k])
-        c = prob.test.residual_parts(ms, pts[1].results[k])
-        for name in comp:
-            comp[name].extend((0.5 * (b[name] + c[name]) - a[name]).tolist())
-    jit = {c: float(np.sqrt(np.mean(np.square(v)) / 1.5)) if v else 0.0 for c, v in comp.items()}
+    jit = probe[1]
     prob.noise.jitter_fine = jit
     return jit
 
