@@ -65,10 +65,22 @@ SETS = {
     "friction": ("rap", ["friction"], {"friction": L(2.5)}, (0.7, 1.3), 0.02, 18),
     "softening": ("rap", ["softening"], {"softening_ratio": L(5.0)}, (0.7, 1.3), 0.02, 19),
 }
+#: the same effects planted larger (not in the default matrix; ``--only NAME`` or ``--strong``): whether a miss
+#: above is the magnitude (the data's resolution) or the method — mortar stiffness and viscosity × 3 with the
+#: strengths × 1.5 over 0-40 h, friction × 4, G_f = 15 × the snap-back minimum, a RAP interface × 3
+STRONG = {
+    "mortar:ageing_h-strong": ("ageing", ["mortar:ageing_h"],
+                               {"mortar_ageing_h_a": L(3.0) / SPAN, "mortar_ageing_h_b": L(3.0) / SPAN,
+                                "mortar_ageing_h_c": L(1.5) / SPAN}, (0.7, 1.3), 0.02, 26),
+    "friction-strong": ("rap", ["friction"], {"friction": L(4.0)}, (0.7, 1.3), 0.02, 27),
+    "softening-strong": ("rap", ["softening"], {"softening_ratio": L(15.0)}, (0.7, 1.3), 0.02, 28),
+    "interface:rap-stronger": ("rap", ["interface:rap"], {"rap_mortar_strength": L(3.0)}, (1.3, 0.8), 0.02, 29),
+}
+ALL_SETS = {**SETS, **STRONG}
 
 
 def expected(name):
-    return list(SETS[name][1])
+    return list(ALL_SETS[name][1])
 
 
 def items_for(design):
@@ -98,7 +110,7 @@ def make_set(name, out_dir, runner, start):
     from diagnose.dem import make_itt_set
     from imaging.specimen_io import save_specimen
 
-    design, toks, vals, (fs, ft), scatter, seed = SETS[name]
+    design, toks, vals, (fs, ft), scatter, seed = ALL_SETS[name]
     d = Path(out_dir) / name.replace(":", "_")
     spec_dir = d / "specimens"
     spec_dir.mkdir(parents=True, exist_ok=True)
@@ -130,7 +142,7 @@ def run_set(name, out_dir, runner, start, log=None):
     exp = expected(name)
     nz = j["noise"]
     fe = j["final_error"]
-    row = {"set": name, "design": SETS[name][0], "planted": exp, "planted_values": truth["values"],
+    row = {"set": name, "design": ALL_SETS[name][0], "planted": exp, "planted_values": truth["values"],
            "scatter": truth["scatter"], "missing": j["missing"], "ok": j["missing"] == exp,
            "final_error": fe, "start_error": j["steps"][0]["error"],
            "noise": {k: nz.get(k) for k in ("peak_load_pct", "curve_pct")},
@@ -164,6 +176,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", help="comma-separated set names (default: all); --list shows them")
     ap.add_argument("--list", action="store_true")
+    ap.add_argument("--strong", action="store_true", help="the larger plantings (STRONG) instead of the matrix")
     ap.add_argument("--json", help="write the rows here")
     ap.add_argument("--out", default=os.path.join(tempfile.gettempdir(), "asphalt-dem-hidden"),
                     help="specimens, curves, run cache and per-set JSON (kept: reruns are free)")
@@ -171,13 +184,13 @@ def main():
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args()
     if a.list:
-        for k, v in SETS.items():
+        for k, v in ALL_SETS.items():
             print(f"{k:<24} design {v[0]:<7} planted {v[1] or '(none)'} {v[2]} base {v[3]} scatter {v[4]}")
         return 0
-    names = list(SETS) if not a.only else [x.strip() for x in a.only.split(",") if x.strip()]
+    names = list(STRONG if a.strong else SETS) if not a.only else [x.strip() for x in a.only.split(",") if x.strip()]
     for n in names:
-        if n not in SETS:
-            print(f"unknown set {n!r}; known: {', '.join(SETS)}", file=sys.stderr)
+        if n not in ALL_SETS:
+            print(f"unknown set {n!r}; known: {', '.join(ALL_SETS)}", file=sys.stderr)
             return 2
     from dem2d.params import load_params
     from diagnose.dem import Runner
