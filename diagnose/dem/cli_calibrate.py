@@ -1,4 +1,5 @@
-"""``asphalt-dem calibrate CURVES.csv --specimens DIR --params START.json --fit stiffness,strength --json OUT.json``."""
+"""``asphalt-dem calibrate CURVES.csv --specimens DIR --params START.json --fit stiffness,strength --json OUT.json``,
+and ``asphalt-dem calibrate SWEEPS.csv --dem dsr --params P.json [--fit stiffness,viscosity] --json OUT.json``."""
 from __future__ import annotations
 
 import sys
@@ -21,6 +22,28 @@ def add_dem_inputs(p, prefix=""):
                    help=prefix + "where the sections are written (default: sections/ beside the output JSON)")
     p.add_argument("--rate-mm-min", type=float, default=None, help=prefix + "lab plate speed of the specimens whose "
                    "file has no rate_mm_min (default 50, the IDEAL-CT's)")
+    add_dsr_inputs(p)
+
+
+#: the virtual DSR's options (``--dem dsr``), with their defaults in diagnose.dem.dsr
+DSR_OPTIONS = ("dsr_frequencies", "dsr_temperature_c", "dsr_diameter_mm", "dsr_gap_mm", "dsr_particle_mm")
+#: the ITT's own options (refused with --dem dsr)
+ITT_OPTIONS = ("synth_gradation", "synth_n", "synth_size_mm", "synth_seed", "synth_disk_mm", "synth_dir",
+               "rate_mm_min")
+
+
+def add_dsr_inputs(p):
+    h = "--dem dsr: "
+    p.add_argument("--dsr-frequencies", type=int, default=None, metavar="N",
+                   help=h + "measured frequencies simulated per sweep, spread evenly in log frequency (default 5)")
+    p.add_argument("--dsr-temperature-c", type=float, default=None, metavar="T",
+                   help=h + "use the sweeps at this temperature only (several temperatures need a WLF shift in "
+                        "the start parameters)")
+    p.add_argument("--dsr-diameter-mm", type=float, default=None,
+                   help=h + "plate diameter of the DEM lattice cylinder (default 8)")
+    p.add_argument("--dsr-gap-mm", type=float, default=None, help=h + "gap of the DEM lattice cylinder (default 2)")
+    p.add_argument("--dsr-particle-mm", type=float, default=None,
+                   help=h + "sphere size of the DEM lattice cylinder (default 0.5: ~1,000 spheres)")
 
 
 SYNTH_OPTIONS = ("synth_n", "synth_size_mm", "synth_seed", "synth_disk_mm", "synth_dir")
@@ -28,11 +51,19 @@ SYNTH_OPTIONS = ("synth_n", "synth_size_mm", "synth_seed", "synth_disk_mm", "syn
 
 def add_common(p):
     """Options shared with ``diagnose --dem``: specimens, start parameters, cluster, cache, progress."""
-    p.add_argument("--specimens", metavar="DIR", help="folder with DIR/SPECIMEN.npz for every measured specimen")
+    from .protocol import TESTS
+
+    p.add_argument("--dem", choices=sorted(TESTS), default="itt",
+                   help="the virtual test: itt (measured ITT curves, dem2d; default) or dsr (measured DSR sweeps of "
+                        "the mastic/binder, the dem3d virtual DSR)")
+    p.add_argument("--specimens", metavar="DIR", help="folder with DIR/SPECIMEN.npz for every measured specimen "
+                   "(--dem dsr: dem3d specimens, optional)")
     add_dem_inputs(p)
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--params", metavar="START.json", help="start parameter set (dem2d JSON, may say \"base\": PRESET)")
-    g.add_argument("--preset", help="start from a named dem2d preset (default sheng2020)")
+    g.add_argument("--params", metavar="START.json", help="start parameter set (dem2d JSON, may say \"base\": PRESET; "
+                   "--dem dsr: a dem3d mastic P.json or an asphalt-dem fit JSON)")
+    g.add_argument("--preset", help="start from a named preset (default sheng2020; --dem dsr: a dem3d preset, "
+                   "default dsr-example)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (default: a LocalCluster of "
                    "single-threaded workers, one per core)")
     p.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: the cores)")
@@ -40,10 +71,11 @@ def add_common(p):
 
 
 def add_arguments(p):
-    p.add_argument("curves", nargs="+", metavar="CURVES.csv", help="measured ITT curves (contract schema)")
+    p.add_argument("curves", nargs="+", metavar="CURVES.csv", help="measured ITT curves or (--dem dsr) DSR sweeps "
+                   "(contract schema)")
     add_common(p)
-    p.add_argument("--fit", default="stiffness,strength", help="comma-separated factors/effects to fit "
-                   "(default stiffness,strength; e.g. stiffness,strength,interface:rap)")
+    p.add_argument("--fit", default=None, help="comma-separated factors/effects to fit (default the test's base: "
+                   "stiffness,strength for itt, stiffness,viscosity for dsr; e.g. stiffness,strength,interface:rap)")
     p.add_argument("--json", required=True, metavar="OUT.json", help="write the calibration here")
     p.add_argument("--plot", metavar="PNG", help="overlay of simulated and measured curves")
     p.add_argument("--max-iter", type=int, default=8, help="Levenberg–Marquardt iterations (default 8)")
@@ -114,14 +146,36 @@ def check_condition_effects(ds, tokens, option):
                              fix=f"give specimens at two or more values of {c}, or drop {t} from {option}")
 
 
-def read_dataset(args, curves, out_json, tokens=(), option="--fit"):
+def _opt(name):
+    return "--" + name.replace("_", "-")
+
+
+def read_dataset(args, curves, out_json, tokens=(), option="--fit", start=None):
     """The measured curves with their DEM specimens (``--specimens`` or ``--synth-gradation``) and the
     ``sections`` object (None without it). Every refusal that needs no DEM specimen comes before any section
-    is written."""
+    is written. ``--dem dsr``: the measured sweeps on their lattice cylinder (or ``--specimens``), no sections."""
     from asphalt_dem.errors import InputError
 
     from .protocol import get_test
 
+    name = getattr(args, "dem", None) or "itt"
+    if name == "dsr":
+        for o in ITT_OPTIONS:
+            if getattr(args, o, None) is not None:
+                raise InputError(f"{_opt(o)} belongs to the ITT", field=_opt(o), fix="leave it out with --dem dsr")
+        from .dsr import DEFAULT_GEOMETRY_MM, DEFAULT_N_FREQUENCIES
+
+        test = get_test("dsr")
+        geo = tuple(d if v is None else v for v, d in zip((args.dsr_diameter_mm, args.dsr_gap_mm, args.dsr_particle_mm),
+                                                          DEFAULT_GEOMETRY_MM))
+        kw = dict(n_frequencies=DEFAULT_N_FREQUENCIES if args.dsr_frequencies is None else args.dsr_frequencies,
+                  temperature_C=args.dsr_temperature_c, geometry_mm=geo, params=start)
+        ds = test.read(curves, None, attach=False, **kw)
+        check_condition_effects(ds, tokens, option)
+        return test.read(curves, args.specimens, **kw), None
+    for o in DSR_OPTIONS:
+        if getattr(args, o, None) is not None:
+            raise InputError(f"{_opt(o)} belongs to the virtual DSR", field=_opt(o), fix="add --dem dsr, or leave it out")
     sections = _sections(args, out_json)
     if sections is None and not args.specimens:
         raise InputError("the measured curves need their DEM specimens", field="--specimens",
@@ -135,8 +189,13 @@ def read_dataset(args, curves, out_json, tokens=(), option="--fit"):
 
 
 def inputs_json(ds, sections):
-    """What the output JSON says about the inputs: the rate rule and, with --synth-gradation, the sections."""
-    from .protocol import rate_rule, scaling_rule
+    """What the output JSON says about the inputs: the rate rule and, with --synth-gradation, the sections (a test
+    with its own ``inputs_json``, the virtual DSR: its sweeps, simulated frequencies and specimens)."""
+    from .protocol import get_test, rate_rule, scaling_rule
+
+    t = get_test(ds.test)
+    if hasattr(t, "inputs_json"):
+        return t.inputs_json(ds)
 
     out = {"rate_mm_min": rate_rule(ds), "quasi_static": scaling_rule(ds),
            "specimens": {ms.specimen: {"path": ms.spec_path, "content_hash": ms.spec_hash} for ms in ds.specimens}}
@@ -152,15 +211,18 @@ def run(args):
     from . import effects as E
     from .fitting import calibrate, load_start
 
+    from .protocol import get_test
+
     if args.max_iter < 1:
         raise InputError("must be at least 1", field="--max-iter", fix="use --max-iter 8")
-    fit = [t.strip() for t in args.fit.split(",") if t.strip()]
+    test = get_test(args.dem or "itt")
+    fit = [t.strip() for t in (args.fit if args.fit is not None else ",".join(test.base)).split(",") if t.strip()]
     if not fit:
-        raise InputError("no factor to fit", field="--fit", fix="e.g. --fit stiffness,strength")
+        raise InputError("no factor to fit", field="--fit", fix="e.g. --fit " + ",".join(test.base))
     for t in fit:
         E.make(t, None)  # unknown names are refused before anything is read
-    start = load_start(args.params, args.preset)
-    ds, sections = read_dataset(args, args.curves, args.json, fit, "--fit")
+    start = load_start(args.params, args.preset, test)
+    ds, sections = read_dataset(args, args.curves, args.json, fit, "--fit", start=start)
     for t in fit:
         E.make(t, ds)
     log = None if args.quiet else (lambda s: print(s, file=sys.stderr))
@@ -171,17 +233,21 @@ def run(args):
     if args.plot:
         from .report import plot_overlay
 
-        plot_overlay(ds, cal.fit.point.results, args.plot,
-                     title=f"calibrated {cal.fit.model.string}: simulated (lines) vs measured (markers)")
+        (getattr(test, "plot_overlay", None) or plot_overlay)(
+            ds, cal.fit.point.results, args.plot,
+            title=f"calibrated {cal.fit.model.string}: simulated (lines) vs measured (markers)")
         out["files"] = [str(args.plot)]
     write_json(args.json, out)
     e = out["error"]
+    if hasattr(test, "summary"):
+        err_text = test.summary(e)
+    else:
+        err_text = f"peak load error {e['peak_load_pct']:.2f} %, curve {e['curve_pct']:.2f} %"
     print(f"calibrate {cal.fit.model.string}: " + ", ".join(
         f"{k} = {v:.4g} ± {out['stderr'][k]:.2g}" for k, v in out["factors"].items())
         + "".join(f", correlation {a}/{b} {out['correlation']['matrix'][i][j]:+.2f}"
                   for i, a in enumerate(out["correlation"]["names"])
                   for j, b in enumerate(out["correlation"]["names"])
                   if i < j and isinstance(out["correlation"]["matrix"][i][j], float))
-        + f"; peak load error {e['peak_load_pct']:.2f} %, curve {e['curve_pct']:.2f} % "
-        f"({out['runs']['runs']} runs, {out['runs']['cache_hits']} from the cache)")
+        + f"; {err_text} ({out['runs']['runs']} runs, {out['runs']['cache_hits']} from the cache)")
     return 0

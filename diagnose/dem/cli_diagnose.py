@@ -1,4 +1,5 @@
-"""``asphalt-dem diagnose CURVES.csv --dem itt --specimens DIR --params START.json --json OUT.json [--report DIR]``."""
+"""``asphalt-dem diagnose CURVES.csv --dem itt --specimens DIR --params START.json --json OUT.json [--report DIR]``
+and ``asphalt-dem diagnose SWEEPS.csv --dem dsr --params P.json --json OUT.json [--report DIR]``."""
 from __future__ import annotations
 
 import sys
@@ -13,8 +14,11 @@ def run_dem(args):
     from .fitting import load_start
     from .ladder import diagnose_dem
 
+    from .protocol import get_test
+
+    test = get_test(args.dem)
     if args.model:
-        raise InputError("--model names a rheology model; the DEM's base is always stiffness+strength",
+        raise InputError(f"--model names a rheology model; the DEM's base is {'+'.join(test.base)} with --dem {args.dem}",
                          field="--model", fix="leave --model out with --dem")
     args.refit_top = 2 if args.refit_top is None else args.refit_top
     args.max_steps = 3 if args.max_steps is None else args.max_steps
@@ -27,8 +31,8 @@ def run_dem(args):
     for x in exclude:
         if x not in names:
             raise InputError(f"unknown DEM effect '{x}'", field="--exclude", fix=f"known: {', '.join(sorted(E.known()))}")
-    start = load_start(args.params, args.preset)
-    ds, sections = read_dataset(args, args.data, args.json)
+    start = load_start(args.params, args.preset, test)
+    ds, sections = read_dataset(args, args.data, args.json, start=start)
     log = None if args.quiet else (lambda s: print(f"diagnose: {s}", file=sys.stderr))
     with make_runner(args, args.json) as runner:
         d = diagnose_dem(dataset=ds, params=start, runner=runner, exclude=exclude, refit_top=args.refit_top,
@@ -36,12 +40,16 @@ def run_dem(args):
     if args.report:
         from .report import write_report
 
-        d.files = write_report(d, args.report)
+        d.files = (getattr(test, "write_report", None) or write_report)(d, args.report)
     out = d.to_json()
     out["inputs"] = inputs_json(ds, sections)
     write_json(args.json, out)
     e0, e = d.steps[0].error, d.final_error
     nz = d.noise
+    if hasattr(test, "summary"):
+        print(f"{d.start_model} -> {d.final_model}: missing {d.missing or 'nothing'}; base {test.summary(e0)} -> "
+              f"final {test.summary(e, nz)}; {runner.stats['runs']} runs, {runner.stats['cache_hits']} from the cache")
+        return 0
     print(f"{d.start_model} -> {d.final_model}: missing {d.missing or 'nothing'}; peak load error "
           f"{e0['peak_load_pct']:.2f} -> {e['peak_load_pct']:.2f} %, curve {e0['curve_pct']:.2f} -> {e['curve_pct']:.2f} %"
           + (f" (replicate scatter {nz.peak_load_pct:.2f} %, {nz.curve_pct:.2f} %)" if nz.available else "")

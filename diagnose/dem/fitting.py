@@ -135,7 +135,7 @@ class Model:
         self.tokens = list(dict.fromkeys(tokens))
         self.effects = [E.make(t, dataset) for t in self.tokens]
         for e in self.effects:
-            why = e.needs(dataset)
+            why = E.not_applicable(e, dataset)
             if why:
                 raise InputError(f"effect {e.token} does not apply to these data: {why}",
                                  path=dataset.where, field=e.column or e.token,
@@ -409,6 +409,9 @@ def scaling_start(problem, model, theta0, log=None, desc="calibrate"):
     Jacobian, step 0.1, is swamped by the runs' jitter that far from the optimum). Each matching step is one
     run per specimen. Returns (θ, Point at θ, Point at θ0): the matched point with the lowest RSS (θ0 when
     nothing beats it)."""
+    hook = getattr(problem.test, "matched_start", None)
+    if hook is not None:  # a test's own moment match (the virtual DSR: |G*| proportional to stiffness)
+        return hook(problem, model, theta0, log=log, desc=desc)
     th = np.array(theta0, float)
     names = model.names
     p0 = problem.evaluate(model, [th], desc=f"{desc}: start")[0]
@@ -949,8 +952,12 @@ class Calibration:
 _finite = finite_json  # (one sanitiser for every result JSON: asphalt_dem.fileio)
 
 
-def load_start(params=None, preset=None):
-    """The start parameter set: a dict, a JSON path or a preset name (default sheng2020)."""
+def load_start(params=None, preset=None, test="itt"):
+    """The start parameter set: a dict, a JSON path or a preset name (default sheng2020; a test with its own
+    parameter sets, the virtual DSR's dem3d mastic P.json, reads its own: ``VirtualTest.load_start``)."""
+    t = get_test(test) if isinstance(test, str) else test
+    if hasattr(t, "load_start"):
+        return t.load_start(params, preset)
     from dem2d.params import load_params
 
     if isinstance(params, dict):
@@ -960,7 +967,7 @@ def load_start(params=None, preset=None):
 
 def calibrate(curves, specimens_dir=None, *, params=None, preset=None, fit=("stiffness", "strength"), runner=None,
               cache=None, scheduler=None, progress=True, specimens=None, theta0=None, max_iter=MAX_ITER, log=None,
-              dataset=None, itt_options=None, jitter=True, method="surface"):
+              dataset=None, itt_options=None, jitter=None, method=None):
     """Fit the named factors (``fit``: effect tokens) to the measured curves; a :class:`Calibration`.
 
     ``curves``: ITT curve CSV path(s) (or ``dataset``: a :class:`~diagnose.dem.protocol.Dataset`);
@@ -971,11 +978,16 @@ def calibrate(curves, specimens_dir=None, *, params=None, preset=None, fit=("sti
 
     t0 = time.perf_counter()
     ds = dataset if dataset is not None else read_itt_curves(curves, specimens_dir, specimens=specimens)
-    start = load_start(params, preset)
+    test = get_test(ds.test, itt_options=itt_options)
+    start = load_start(params, preset, test)
+    # the test's defaults (ITT: the jitter probe and the response-surface fit; the virtual DSR, whose runs are
+    # smooth in their parameters: neither, Levenberg-Marquardt)
+    jitter = getattr(test, "jittery", True) if jitter is None else jitter
+    method = getattr(test, "calibration_method", "surface") if method is None else method
     own = runner is None
     runner = runner or Runner(cache=cache, scheduler=scheduler, progress=progress)
     try:
-        prob = Problem(ds, start, runner, test=get_test(ds.test, itt_options=itt_options), log=log)
+        prob = Problem(ds, start, runner, test=test, log=log)
         model = prob.model(list(fit))
         th0 = model.null() if theta0 is None else np.asarray([theta0.get(n, v) for n, v in
                                                              zip(model.names, model.null())], float)

@@ -163,11 +163,26 @@ class DemDiagnosis:
             "wall_s": round(self.wall_s, 2)})
 
 
-def within_scatter(error, noise):
+def within_scatter(error, noise, measures=("peak_load_pct", "curve_pct")):
+    """Every contract measure of the test (``VirtualTest.measures``) within ``SCATTER_FACTOR`` × the replicate
+    scatter in the same measure."""
     if not noise.available:
         return False
-    return (error["peak_load_pct"] <= SCATTER_FACTOR * noise.peak_load_pct
-            and error["curve_pct"] <= SCATTER_FACTOR * noise.curve_pct)
+    return all(error[m] <= SCATTER_FACTOR * getattr(noise, m) for m in measures)
+
+
+#: the words of the contract measures in the ladder's messages (label, unit)
+_MEASURE_WORDS = {"peak_load_pct": ("peak load", " %"), "curve_pct": ("curve", " %"),
+                  "G_star_pct": ("|G*|", " %"), "phase_deg": ("phase", "°")}
+
+
+def _scatter_text(measures, error, noise):
+    """"peak load 1.23 % vs 2.34 %, curve …" (each measure against its replicate scatter)."""
+    out = []
+    for m in measures:
+        lab, u = _MEASURE_WORDS.get(m, (m, ""))
+        out.append(f"{lab} {error[m]:.2f}{u} vs {getattr(noise, m):.2f}{u}")
+    return ", ".join(out)
 
 
 def resolution(prob, results):
@@ -184,6 +199,7 @@ def resolution(prob, results):
     jit = prob.noise.jitter or {}
     if not jit:
         return {}, True
+    MIN_SCALE = getattr(prob.test, "min_scale", MIN_SCALE)
     comp = {c: [] for c in prob.test.components}
     for ms, r in zip(prob.ds.specimens, results):
         parts = prob.test.residual_parts(ms, r)
@@ -230,6 +246,7 @@ def ladder_weights(prob, fit):
     jit = prob.noise.jitter or {}
     from .protocol import MIN_SCALE
 
+    MIN_SCALE = getattr(prob.test, "min_scale", MIN_SCALE)
     old = dict(prob.scales)
     new = {c: max(float(np.sqrt(np.mean(np.square(v)))) if v else old[c], jit.get(c, 0.0), MIN_SCALE[c])
            for c, v in comp.items()}
@@ -565,12 +582,12 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
         step.skipped = skipped
         if not toks:
             break
-        at_scatter = within_scatter(step.error, prob.noise)
+        at_scatter = within_scatter(step.error, prob.noise, prob.test.measures)
         res_ratio, at_res = resolution(prob, fit.point.results)
         step.resolution = res_ratio
         # the shortcut "at the scatter" holds only where the fit is also at the runs' own resolution
         at_scatter = at_scatter and at_res
-        if not prob.noise.jitter_fine:  # once, at the calibrated base, where the ladder first scores
+        if not prob.noise.jitter_fine and getattr(prob.test, "jittery", True):  # once, at the calibrated base
             jf = estimate_fine_jitter(prob, fit)
             if log and jf:
                 log("base: run jitter at ×(1 ± 1e-3) (%): " + ", ".join(f"{c} {v:.2g}" for c, v in jf.items()))
@@ -594,7 +611,8 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
         # BIC: a one-run screening column at a kink or through the runs' jitter can predict no fall for an effect
         # that its refit (profile scan, Levenberg–Marquardt on its own runs) finds; the gates decide (measured:
         # the full-size benchmark, base 14.6 % peak error against 7.5 % scatter, interface:rap never refitted)
-        clearly_off = prob.noise.available and not within_scatter(step.error, prob.noise) and not at_res
+        clearly_off = (prob.noise.available and not within_scatter(step.error, prob.noise, prob.test.measures)
+                       and not at_res)
         if clearly_off:
             tofit += [t for t in order if t not in tofit and math.isfinite(sc[t]["dbic"])][:max(refit_top - len(tofit), 0)]
         step.screening = {**getattr(prob, "score_base", {}), "screen_mult": SCREEN_MULT,
@@ -605,11 +623,10 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             if not tofit:
                 step.candidates = list(cand.values())
                 step.rejected = {"effect": order[0] if order else None,
-                                 "reason": (f"the error is at the replicate scatter (peak load "
-                                            f"{step.error['peak_load_pct']:.2f} % vs {prob.noise.peak_load_pct:.2f} %, "
-                                            f"curve {step.error['curve_pct']:.2f} % vs {prob.noise.curve_pct:.2f} %"
-                                            f"; every residual component within {SCATTER_FACTOR:g} × the runs' "
-                                            f"jitter) "
+                                 "reason": (f"the error is at the replicate scatter ("
+                                            + _scatter_text(prob.test.measures, step.error, prob.noise)
+                                            + (f"; every residual component within {SCATTER_FACTOR:g} × the runs' "
+                                               "jitter" if getattr(prob.test, "jittery", True) else "") + ") "
                                             f"and no candidate's score is significant (best p = "
                                             f"{sc[order[0]]['p']:.2g} ≥ {F_ALPHA:g})" if order else "no candidates")}
                 step.wall_s += time.perf_counter() - t0
@@ -778,15 +795,17 @@ def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, d
             from asphalt_dem.errors import InputError
 
             raise InputError(f"unknown DEM effect '{x}'", field="--exclude", fix=f"known: {', '.join(sorted(E.known()))}")
-    start = load_start(params, preset)
+    test_ = get_test(ds.test, itt_options=itt_options)
+    start = load_start(params, preset, test_)
     own = runner is None
     runner = runner or Runner(cache=cache, scheduler=scheduler, progress=progress)
     try:
-        prob = Problem(ds, start, runner, test=get_test(ds.test, itt_options=itt_options), log=log)
-        model = prob.model(list(BASE))
+        prob = Problem(ds, start, runner, test=test_, log=log)
+        model = prob.model(list(getattr(test_, "base", BASE)))
         th0, p0, _ = scaling_start(prob, model, model.null(), log=log, desc="base")
-        estimate_jitter(prob, model, p0, log=log, desc="base")
-        p0 = rescore(prob, p0)
+        if getattr(test_, "jittery", True):
+            estimate_jitter(prob, model, p0, log=log, desc="base")
+            p0 = rescore(prob, p0)
         # Levenberg–Marquardt for the base (not calibrate's response surface: the ladder's score columns and gates are
         # built on its Jacobian; measured: on the planted interface:rap set the surface's base left interface:rap at
         # score p = 0.83, the LM base names it, error 15.6 → 4.9 %)
@@ -800,6 +819,6 @@ def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, d
     d = DemDiagnosis(prob, steps)
     from .verdict import verdict
 
-    d.verdict = verdict(d)
+    d.verdict = (getattr(prob.test, "verdict", None) or verdict)(d)
     d.wall_s = time.perf_counter() - t0
     return d

@@ -14,8 +14,15 @@ laboratory test:
 * ``errors(dataset, results)`` → the contract's error measures, and ``noise(dataset)`` → the replicate
   scatter in the same measures and the residual scale of each component.
 
+Optional attributes a test may set (the ITT's values are the defaults): ``base`` (the base factors of its
+calibration and diagnosis, ``("stiffness", "strength")``), ``min_scale`` (floors of the residual scales),
+``jittery`` (runs carry a jitter worth probing, True), ``calibration_method`` ("surface"), ``load_start`` (the start
+parameter set), ``matched_start`` (the calibration's first moment match), ``inputs_json``, ``summary``, ``verdict``,
+``write_report`` and ``plot_overlay`` (the JSON's inputs, the command's line, the words and pictures).
+
 :data:`TESTS` registers them by name (``--dem NAME``); :class:`ITT` is the indirect tensile test. A virtual
-DSR or dynamic-modulus test plugs in by implementing the same six methods on a frequency sweep.
+DSR or dynamic-modulus test plugs in by implementing the same six methods on a frequency sweep:
+:class:`diagnose.dem.dsr.DSR` (``--dem dsr``) does.
 
 ITT geometry (lab ↔ DEM): the DEM specimen's diameter D_dem may differ from the lab's D_lab. The run is made
 on the DEM specimen at the lab's thickness, at the lab's *strain* rate (plate speed × D_dem / D_lab), and
@@ -376,6 +383,14 @@ class ITT(VirtualTest):
     name = "itt"
     measures = ("peak_load_pct", "curve_pct")
     components = ("pre_peak", "peak_load", "displacement_at_peak", "post_peak")
+    base = ("stiffness", "strength")
+    jittery = True
+    calibration_method = "surface"
+    what = "curves"
+
+    @property
+    def min_scale(self):
+        return MIN_SCALE
 
     def __init__(self, itt_options=None):
         self.itt_options = dict(itt_options or {})
@@ -552,6 +567,14 @@ def itt_noise(ds):
 
 
 TESTS = {"itt": ITT}
+# the virtual DSR (diagnose/dem/dsr.py) on the same protocol, registered here so that TESTS names every test
+# (when diagnose.dem.dsr is imported first, this module runs inside its import and it registers itself at its end)
+try:
+    from .dsr import DSR  # noqa: E402
+except ImportError:  # pragma: no cover - dsr.py is being imported first
+    pass
+else:
+    TESTS["dsr"] = DSR
 
 
 def get_test(name, **kw):

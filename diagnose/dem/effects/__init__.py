@@ -21,6 +21,7 @@ import dataclasses
 import importlib
 import math
 import pkgutil
+import re
 from dataclasses import dataclass
 
 from asphalt_dem.errors import InputError
@@ -64,6 +65,10 @@ class Effect:
     scan_steps = None
     verdict = ""
     takes_column = False
+    #: the virtual tests (``diagnose.dem.protocol.TESTS``) whose parameter set this effect edits; on another
+    #: test's data it is skipped with :func:`not_applicable`'s reason (``acts_on`` says what it edits)
+    tests = ("itt",)
+    acts_on = ""
 
     def __init__(self, column=None, dataset=None):
         self.column = column
@@ -139,6 +144,18 @@ def make(token, dataset=None):
     raise InputError(f"unknown DEM effect '{token}'", field="effect", fix=f"known: {', '.join(sorted(reg))}")
 
 
+def not_applicable(eff, dataset):
+    """None when ``eff`` can act on ``dataset``'s virtual test, else the reason (an effect whose ``tests`` do not
+    name the dataset's test: e.g. a bond strength on the virtual DSR, which breaks no bond), then its own
+    :meth:`Effect.needs`."""
+    test = getattr(dataset, "test", None)
+    if test is not None and test not in eff.tests:
+        what = f" it acts on {eff.acts_on}, which" if eff.acts_on else " it acts on what"
+        return (f"does not apply to --dem {test}:{what} the virtual {test.upper()} does not load "
+                f"(it acts in {', '.join(eff.tests)})")
+    return eff.needs(dataset)
+
+
 def candidates(current, dataset, exclude=()):
     """Tokens that can extend the model ``current`` (a list of tokens) on ``dataset``, and skipped ones with
     their reasons: a condition effect attaches to every numeric condition column that varies."""
@@ -157,7 +174,7 @@ def candidates(current, dataset, exclude=()):
             t = eff.token
             if t in current or t in exclude:
                 continue
-            why = eff.needs(dataset)
+            why = not_applicable(eff, dataset)
             if why:
                 skipped.append({"effect": t, "reason": why})
             else:
@@ -174,6 +191,31 @@ def scale(params, classes, keys, factor):
         for k in keys:
             if k in cl and cl[k] is not None:
                 cl[k] = float(cl[k]) * factor
+
+
+def is_mastic(params):
+    """A dem3d mastic parameter set (the virtual DSR's P.json: macroscopic Km_Pa, Cm_Pa_s … of the binder)
+    rather than a resolved dem2d set (contact ``classes``)."""
+    return "classes" not in params
+
+
+#: the macroscopic springs and dashpots of a dem3d mastic P.json (Burgers, ``kelvin:N`` numbered, lists, the
+#: parallel network ``Ge_Pa``: rheology.contact.gk_macro reads the same names)
+_MACRO_SPRING = re.compile(r"^(Km_Pa|Kk_Pa|Kk\d+_Pa|K_Pa|Ge_Pa)$")
+_MACRO_DASHPOT = re.compile(r"^(Cm_Pa_s|Ck_Pa_s|Ck\d+_Pa_s|C_Pa_s)$")
+
+
+def scale_macro(params, springs=1.0, dashpots=1.0):
+    """In place: multiply every macroscopic spring of a mastic P.json by ``springs`` and every dashpot by
+    ``dashpots`` (the dem3d analogue of :func:`scale` on the mortar's Burgers K and C). Springs and dashpots by
+    one factor s: G*(ω) → s·G*(ω) (a vertical shift, phase unchanged); dashpots alone by v: G*(ω) → G*(v·ω)
+    (a horizontal shift of the master curve)."""
+    for k in list(params):
+        f = springs if _MACRO_SPRING.match(k) else dashpots if _MACRO_DASHPOT.match(k) else None
+        if f is None or params[k] is None:
+            continue
+        v = params[k]
+        params[k] = [float(x) * f for x in v] if isinstance(v, (list, tuple)) else float(v) * f
 
 
 def copy_params(params):

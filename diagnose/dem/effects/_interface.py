@@ -14,6 +14,7 @@ class Interface(Effect):
     # the refit's start scan on both sides of the null, in difference steps (−0.3 ln each: 1.82, 1.35 | 0.74,
     # 0.55, 0.41): a stronger interface acts until the mortar limits the crack, so its optimum may lie beyond
     # one step to the strong side (planted × 2 in the hidden-effect matrix)
+    acts_on = "the bonds between a phase and the mortar"
     scan_steps = (-2.0, -1.0, 1.0, 2.0, 3.0)
 
     def needs(self, dataset):

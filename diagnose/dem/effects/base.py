@@ -1,9 +1,14 @@
-"""The two base factors of every DEM calibration and diagnosis: ``stiffness`` and ``strength``."""
+"""The base factors of the DEM calibrations and diagnoses: ``stiffness`` and ``strength`` (ITT), ``stiffness``
+and ``viscosity`` (the virtual DSR, :mod:`.viscosity`).
+
+On a dem3d mastic parameter set (the virtual DSR's P.json) ``stiffness`` multiplies every macroscopic spring and
+dashpot of the binder (:func:`~diagnose.dem.effects.scale_macro`): |G*| × the factor at every frequency, the phase
+unchanged."""
 from __future__ import annotations
 
 import math
 
-from . import BURGERS_C, BURGERS_K, MORTAR_CLASSES, STRENGTHS, Effect, Param, register, scale
+from . import BURGERS_C, BURGERS_K, MORTAR_CLASSES, STRENGTHS, Effect, Param, is_mastic, register, scale, scale_macro
 
 
 @register
@@ -15,9 +20,14 @@ class Stiffness(Effect):
     signature = "displacement at peak and initial slope off, at every condition alike"
     verdict = "the mortar's stiffness sets the pre-peak slope and the displacement at peak"
     PARAMS = (Param("stiffness", 0.0, math.log(1e-3), math.log(1e3), 0.1),)
+    tests = ("itt", "dsr")
+    acts_on = "the mortar's (mastic's) springs and dashpots"
 
     def apply(self, params, values, conditions):
         f = math.exp(values["stiffness"])
+        if is_mastic(params):
+            scale_macro(params, f, f)
+            return params
         scale(params, MORTAR_CLASSES, BURGERS_K + BURGERS_C, f)
         return params
 
@@ -30,6 +40,7 @@ class Strength(Effect):
     signature = "peak load off at every condition alike"
     verdict = "the bond strengths set the peak load"
     PARAMS = (Param("strength", 0.0, math.log(1e-3), math.log(1e3), 0.1),)
+    acts_on = "bond strengths"
 
     def apply(self, params, values, conditions):
         f = math.exp(values["strength"])

@@ -27,6 +27,7 @@ class Friction(Effect):
     #: its fit's (docs/diagnose_dem.md "Post-peak effects")
     twin_scan = (-2.0, 2.0, 4.0)
     verdict = "the friction of the cracked faces carries a different share of the post-peak load"
+    acts_on = "the friction of broken bonds"
     PARAMS = (Param("friction", 0.0, math.log(0.05), math.log(5.0), 0.3),)
 
     def apply(self, params, values, conditions):

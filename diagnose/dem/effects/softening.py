@@ -31,6 +31,7 @@ class Softening(Effect):
     twin_scan = (1.0, 2.0, 3.0)
     verdict = ("the bonds break too brittlely: the mortar's cracks have a fracture energy to spend (a process "
                "zone) that brittle bonds do not have")
+    acts_on = "the bonds' softening after their strength"
     PARAMS = (Param("softening_ratio", 0.0, 0.0, math.log(1e4), 0.7),)
 
     def needs(self, dataset):

@@ -16,6 +16,7 @@ class StrengthCol(ColumnEffect):
     kinds = ("peak_load",)  # the residual components the signature names
     verdict = "the bonds' strength changes with COL while the mortar's stiffness does not"
     # (bounds and steps per unit of COL: ColumnEffect.params)
+    acts_on = "bond strengths"
     PARAMS = (Param("strength_COL_c"),)
 
     def apply(self, params, values, conditions):

@@ -1,0 +1,205 @@
+"""Words and pictures of a virtual-DSR calibration or diagnosis (``--dem dsr``).
+
+* :func:`plot_overlay` — measured (markers, every point) and simulated (lines through the simulated points) |G*|
+  and phase against frequency, one column per condition group;
+* :func:`write_report` — ``sweeps_start.png`` / ``sweeps_final.png`` (overlays of the calibrated base and the final
+  model), ``residuals.png`` (the mean log-|G*| and phase residual of each sweep against every condition column,
+  base and final), ``ladder.png`` (the error ladder with the replicate scatter), ``verdict.md`` / ``verdict.txt``;
+* :func:`verdict` — the diagnosis in words.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from asphalt_dem.fileio import atomic_path, save_figure
+from asphalt_dem.replicates import AT_SCATTER
+
+from . import effects as E
+
+
+def _plt():
+    from asphalt_dem.plotting import pyplot
+
+    return pyplot()
+
+
+def _label(key):
+    return ", ".join(f"{c} = {v:g}" for c, v in key if v == v) or "all sweeps"
+
+
+def plot_overlay(ds, results, path, title="virtual DSR (lines) vs measured sweeps (markers)"):
+    plt = _plt()
+    groups = list(ds.groups().items())
+    n = len(groups)
+    fig, axes = plt.subplots(2, n, figsize=(4.2 * n + 0.6, 6.4), squeeze=False, sharex="col")
+    cmap = plt.get_cmap("tab10")
+    for j, (key, idx) in enumerate(groups):
+        aG, ad = axes[0, j], axes[1, j]
+        for c, k in enumerate(idx):
+            ms, r = ds.specimens[k], results[k]
+            col = cmap(c % 10)
+            aG.loglog(ms.frequency_Hz, ms.G_star_Pa, "o", ms=3.5, mfc="none", color=col, label=f"{ms.replicate} measured")
+            ad.semilogx(ms.frequency_Hz, ms.phase_deg, "o", ms=3.5, mfc="none", color=col)
+            if r is not None and r.get("status", "ok") == "ok":
+                aG.loglog(r["frequency_Hz"], r["G_star_Pa"], "-", color=col, lw=1.4, label=f"{ms.replicate} DEM")
+                ad.semilogx(r["frequency_Hz"], r["phase_deg"], "-", color=col, lw=1.4)
+        aG.set_title(_label(key), fontsize=9)
+        aG.set_ylabel("|G*| (Pa)")
+        ad.set_ylabel("phase angle δ (°)")
+        ad.set_xlabel("frequency (Hz)")
+        for a in (aG, ad):
+            a.grid(alpha=0.3, which="both")
+        aG.legend(fontsize=6)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    save_figure(fig, path)
+    return Path(path)
+
+
+def _per_sweep(d, step):
+    per = step.per_specimen
+    return (np.array([e["G_star_bias_pct"] for e in per]), np.array([e["phase_bias_deg"] for e in per]))
+
+
+def plot_residuals(d, path):
+    """Per sweep, the mean residual (100·ln |G*| ratio ≈ %, phase °) against each condition column (temperature
+    too when it varies), the calibrated base and the final model, with the replicate scatter as a band."""
+    plt = _plt()
+    ds = d.dataset
+    cols = [c for c in ds.condition_names if ds.varying(c)]
+    T = np.array([ms.temperature_C for ms in ds.specimens])
+    xs = [(c, ds.condition_values(c)) for c in cols] + ([("temperature_C", T)] if np.ptp(T) > 0 else [])
+    if not xs:
+        xs = [("sweep", np.arange(len(ds.specimens), dtype=float))]
+    fig, axes = plt.subplots(2, len(xs), figsize=(4.4 * len(xs) + 0.6, 6.2), squeeze=False)
+    nz = d.noise
+    for j, (name, x) in enumerate(xs):
+        for st, mk, lab in ((d.steps[0], "o", f"base {d.steps[0].model}"), (d.steps[-1], "s", f"final {d.final_model}")):
+            g, p = _per_sweep(d, st)
+            axes[0, j].plot(x, g, mk, mfc="none", label=lab)
+            axes[1, j].plot(x, p, mk, mfc="none", label=lab)
+        for a, sd, ylab in ((axes[0, j], nz.scales.get("G_star"), "mean |G*| residual, 100 ln(sim/meas) (≈ %)"),
+                            (axes[1, j], nz.scales.get("phase"), "mean phase residual δsim − δmeas (°)")):
+            a.axhline(0, color="k", lw=0.8)
+            if nz.available and sd:
+                a.axhspan(-sd, sd, color="0.85", zorder=0, label="replicate SD per point")
+            a.set_xlabel(name)
+            a.set_ylabel(ylab, fontsize=8)
+            a.grid(alpha=0.3)
+            a.legend(fontsize=6)
+    fig.suptitle("virtual DSR residuals per sweep against the conditions", fontsize=10)
+    fig.tight_layout()
+    save_figure(fig, path)
+    return Path(path)
+
+
+def plot_ladder(d, path):
+    plt = _plt()
+    steps = d.steps
+    x = np.arange(len(steps))
+    fig, ax = plt.subplots(figsize=(max(5.0, 1.6 * len(steps) + 2), 4.2))
+    ax2 = ax.twinx()
+    for a, key, lab, mk, col in ((ax, "G_star_pct", "|G*| error (%)", "o-", "C0"), (ax2, "phase_deg", "phase error (°)", "s-", "C1")):
+        a.plot(x, [s.error[key] for s in steps], mk, color=col, label=lab)
+        v = getattr(d.noise, key)
+        if d.noise.available and v == v:
+            a.axhline(v, ls="--", lw=0.9, color=col, label=f"replicate scatter: {lab}")
+        a.set_ylabel(lab, color=col)
+        a.set_ylim(bottom=0)
+    ax.set_xticks(x)
+    ax.set_xticklabels([s.model.replace("+", "\n+") for s in steps], fontsize=7)
+    ax.set_xlabel("model (calibrated base, then each accepted effect)")
+    ax.set_title("virtual DSR error ladder")
+    ax.grid(alpha=0.3)
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, path)
+    return Path(path)
+
+
+def write_report(d, out_dir):
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = [plot_overlay(d.dataset, d.steps[0].results, out / "sweeps_start.png",
+                          f"calibrated base {d.steps[0].model}: virtual DSR (lines) vs measured (markers)"),
+             plot_overlay(d.dataset, d.steps[-1].results, out / "sweeps_final.png",
+                          f"final model {d.final_model}: virtual DSR (lines) vs measured (markers)"),
+             plot_residuals(d, out / "residuals.png"), plot_ladder(d, out / "ladder.png")]
+    for name, text in (("verdict.txt", d.verdict + "\n"), ("verdict.md", f"# DEM diagnosis (dsr)\n\n{d.verdict}\n")):
+        with atomic_path(out / name) as tmp:
+            tmp.write_text(text)
+        files.append(out / name)
+    return files
+
+
+def _err(e):
+    return f"{e['G_star_pct']:.1f} % in |G*| and {e['phase_deg']:.2f}° in phase"
+
+
+def _pattern(d):
+    """The base's residual trend against each varying condition: mean |G*| and phase residual at its ends."""
+    ds = d.dataset
+    g, p = _per_sweep(d, d.steps[0])
+    out = []
+    for c in ds.condition_names:
+        if not ds.varying(c):
+            continue
+        x = ds.condition_values(c)
+        ok = np.isfinite(x)
+        lo, hi = float(x[ok].min()), float(x[ok].max())
+        for name, y, u in (("|G*|", g, " %"), ("phase", p, "°")):
+            if ok.sum() >= 3 and np.std(y[ok]) > 0 and abs(float(np.corrcoef(x[ok], y[ok])[0, 1])) >= 0.7:
+                out.append(f"the simulated {name} is {np.mean(y[ok][x[ok] == lo]):+.2f}{u} off at {c} = {lo:g} and "
+                           f"{np.mean(y[ok][x[ok] == hi]):+.2f}{u} at {c} = {hi:g}")
+    return out
+
+
+def verdict(d):
+    s0, sN = d.steps[0], d.steps[-1]
+    nz = d.noise
+    pub = s0.fit.model.public(s0.fit.theta)
+    floor = (f" (replicate scatter: {nz.G_star_pct:.1f} % in |G*|, {nz.phase_deg:.2f}° in phase, {nz.n_groups} "
+             "group(s) of replicate sweeps)" if nz.available else
+             " (no replicate sweeps, so no scatter to compare with: acceptance by BIC alone)")
+    parts = [f"Calibrated on {len(d.dataset.specimens)} measured DSR sweeps, the virtual DSR's base ("
+             + ", ".join(f"{k} {v:.3g}" for k, v in pub.items()) + f") misses them by {_err(s0.error)}{floor}."]
+    pat = _pattern(d)
+    if pat:
+        parts.append("In the base's residuals, " + "; ".join(pat) + ".")
+    if not d.missing:
+        rej = s0.rejected
+        why = f" ({rej['effect']}: {rej['reason']})" if rej and rej.get("effect") else ""
+        parts.append(f"No effect of the library earns its parameters{why}: the calibrated mastic explains these "
+                     "sweeps as far as they can show.")
+    else:
+        for i, tok in enumerate(d.missing):
+            st = d.steps[i + 1]
+            eff = E.make(tok, d.dataset)
+            text = (getattr(eff, "verdict_text", None) or eff.verdict or eff.meaning).replace("COL", eff.column or "")
+            vals = {k: v for k, v in st.fit.model.public(st.fit.theta).items() if k in [q.name for q in eff.params]}
+            c = next((c for c in d.steps[i].candidates if c.get("effect") == tok), {})
+            ft = f"; F test of the refit p = {c['F_p']:.2g}" if "F_p" in c else ""
+            parts.append(f"Step {i + 1}: {tok} — {text} (" + ", ".join(f"{k} = {v:.3g}" for k, v in vals.items())
+                         + f" per unit {eff.column or ''}); the error falls to {_err(st.error)} (BIC "
+                         f"{st.bic - d.steps[i].bic:+.0f}{ft}).")
+        rej = sN.rejected
+        extra = f" (closest: {rej['effect']} — {rej['reason']})" if rej and rej.get("effect") else ""
+        parts.append(f"After that no further effect earns its parameters{extra}; the final model is {sN.model}.")
+    skipped = [s["effect"] for s in s0.skipped if "does not apply to --dem dsr" in s.get("reason", "")]
+    if skipped:
+        parts.append("Not tried (they act on bonds or phases a small-strain mastic sweep does not load): "
+                     + ", ".join(skipped) + ".")
+    if nz.available:
+        rg = sN.error["G_star_pct"] / nz.G_star_pct if nz.G_star_pct > 0 else math.inf
+        rp = sN.error["phase_deg"] / nz.phase_deg if nz.phase_deg > 0 else math.inf
+        if rg <= AT_SCATTER and rp <= AT_SCATTER:
+            parts.append(f"Its error is at the replicate scatter ({rg:.2f}× in |G*|, {rp:.2f}× in phase).")
+        else:
+            parts.append(f"Its error stays above the replicate scatter ({rg:.1f}× in |G*|, {rp:.1f}× in phase): the "
+                         "library holds no effect that explains the rest with fewer parameters than it costs.")
+    return " ".join(parts)
