@@ -428,6 +428,16 @@ class DSR(VirtualTest):
     def noise(self, ds):
         return dsr_noise(ds)
 
+    def n_units(self, ds):
+        """The ladder's independent units: every simulated point's |G*| and phase. The ITT counts specimens ×
+        components, because a bonded specimen's points share its crack path; a sweep's points share only the
+        specimen's vertical |G*| factor (gap, trimming), which no condition effect fits sweep by sweep, and the Wald
+        and F gates on the sweep-clustered covariance carry it. Counted per sweep × component (12 units on 6
+        sweeps), a ±6 % |G*| trend with ageing at ~1.5 % replicate scatter was never named on 8 seeds (ΔBIC −1.4
+        to −2.7 against the margin −6: the phase component, at its scatter, holds half the units whatever the
+        effect explains)."""
+        return int(sum(ms.sim_index.size for ms in ds.specimens) * len(self.components))
+
     def matched_start(self, problem, model, theta0, log=None, desc="calibrate"):
         """The start's moment match: |G*| ∝ the ``stiffness`` factor exactly (every spring and dashpot × s), so
         one run at θ0 and ln s −= mean ln(|G*|sim/|G*|meas) match the mean log modulus; 2 runs per sweep.

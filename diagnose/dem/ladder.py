@@ -219,7 +219,11 @@ def _step(prob, fit, t0):
 
 def n_eff(prob):
     """Independent units of the ladder's statistics: specimens × residual components (the points of one
-    specimen share its deviation; counting them singly would make any effect look significant)."""
+    specimen share its deviation; counting them singly would make any effect look significant). A test may count its
+    own (``VirtualTest.n_units``: the virtual DSR's, see there)."""
+    units = getattr(prob.test, "n_units", None)
+    if units is not None:
+        return int(units(prob.ds))
     return len(prob.ds.specimens) * len(prob.test.components)
 
 
