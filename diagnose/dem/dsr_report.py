@@ -152,10 +152,11 @@ def _pattern(d):
         x = ds.condition_values(c)
         ok = np.isfinite(x)
         lo, hi = float(x[ok].min()), float(x[ok].max())
-        for name, y, u in (("|G*|", g, " %"), ("phase", p, "°")):
+        for name, y, u, show in (("|G*|", g, " %", lambda v: 100.0 * math.expm1(v / 100.0)),  # 100 ln → %
+                                 ("phase", p, "°", lambda v: v)):
             if ok.sum() >= 3 and np.std(y[ok]) > 0 and abs(float(np.corrcoef(x[ok], y[ok])[0, 1])) >= 0.7:
-                out.append(f"the simulated {name} is {np.mean(y[ok][x[ok] == lo]):+.2f}{u} off at {c} = {lo:g} and "
-                           f"{np.mean(y[ok][x[ok] == hi]):+.2f}{u} at {c} = {hi:g}")
+                out.append(f"the simulated {name} is {show(np.mean(y[ok][x[ok] == lo])):+.1f}{u} off at {c} = {lo:g} "
+                           f"and {show(np.mean(y[ok][x[ok] == hi])):+.1f}{u} at {c} = {hi:g}")
     return out
 
 
