@@ -9,7 +9,8 @@ Public API (imported lazily):
 * :func:`diagnose_dem` — the error ladder from the calibrated base; a :class:`DemDiagnosis` whose
   ``to_json()`` is the ``asphalt-dem diagnose --dem itt`` JSON;
 * :func:`make_itt_set` — engine-made curve sets with planted effects; :mod:`.effects` — the effect library;
-* :data:`TESTS` — the virtual tests by name (``itt``).
+* :data:`TESTS` — the virtual tests by name (``itt``; ``dsr``: :mod:`.dsr`, the dem3d virtual DSR against measured
+  sweeps, :func:`read_dsr_sweeps`, :func:`make_dsr_set`).
 """
 from __future__ import annotations
 
@@ -20,7 +21,8 @@ _LAZY = {"read_itt_curves": "protocol", "Dataset": "protocol", "MeasuredSpecimen
          "Job": "runner", "RunCache": "cache", "calibrate": "fitting", "Calibration": "fitting",
          "Problem": "fitting", "Model": "fitting", "levenberg_marquardt": "fitting",
          "diagnose_dem": "ladder", "DemDiagnosis": "ladder", "make_itt_set": "synthetic",
-         "write_report": "report", "plot_overlay": "report"}
+         "write_report": "report", "plot_overlay": "report", "DSR": "dsr", "read_dsr_sweeps": "dsr",
+         "make_dsr_set": "dsr"}
 __all__ = sorted(_LAZY)
 
 

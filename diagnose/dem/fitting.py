@@ -409,7 +409,7 @@ def scaling_start(problem, model, theta0, log=None, desc="calibrate"):
     Jacobian, step 0.1, is swamped by the runs' jitter that far from the optimum). Each matching step is one
     run per specimen. Returns (θ, Point at θ, Point at θ0): the matched point with the lowest RSS (θ0 when
     nothing beats it)."""
-    hook = getattr(problem.test, "matched_start", None)
+    hook = getattr(getattr(problem, "test", None), "matched_start", None)
     if hook is not None:  # a test's own moment match (the virtual DSR: |G*| proportional to stiffness)
         return hook(problem, model, theta0, log=log, desc=desc)
     th = np.array(theta0, float)

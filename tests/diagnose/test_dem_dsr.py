@@ -201,3 +201,38 @@ def test_refusals_name_file_field_and_fix(tmp_path, capsys):
     assert cli.main(["calibrate", str(ok), *base, "--rate-mm-min", "50"]) == 2
     assert "belongs to the ITT" in capsys.readouterr().err
     assert not (tmp_path / "o.json").exists()  # nothing half-written
+
+
+def test_reader_sweeps_specimens_and_temperatures(tmp_path):
+    """One sweep per specimen and temperature, strain_pct a per-point setting (not a condition), frequencies picked
+    among the measured ones; --specimens DIR read by specimen id (a missing .npz refused); several temperatures run
+    each at its own with a WLF start."""
+    from asphalt_dem.errors import InputError
+    from dem3d.dsr_specimen import build_specimen
+
+    from diagnose.dem.dsr import DSR, read_dsr_sweeps
+
+    f = np.logspace(-1, 1, 7)
+    lines = ["test,specimen,temperature_C,frequency_Hz,strain_pct,pav_h,G_star_Pa,phase_deg"]
+    for sid, pav in (("A", 0), ("B", 0), ("C", 20)):
+        for T in (25, 40):
+            lines += [f"dsr,{sid},{T},{x:.6g},{0.1 + 0.001 * i},{pav},{1e5 * x ** 0.7:.6g},{60 - 5 * i}"
+                      for i, x in enumerate(f)]
+    p = _csv(tmp_path / "s.csv", "\n".join(lines) + "\n")
+    wlf = dict(START, C1=10.0, C2_K=120.0, Tref_C=25.0)
+    ds = read_dsr_sweeps(p, n_frequencies=3, geometry_mm=GEO, params=wlf)
+    assert [ms.specimen for ms in ds.specimens] == ["A@25C", "A@40C", "B@25C", "B@40C", "C@25C", "C@40C"]
+    assert ds.condition_names == ["pav_h"]  # strain_pct is a setting
+    assert sorted(len(g) for g in ds.groups().values()) == [1, 1, 2, 2]  # A and B replicate at each temperature
+    np.testing.assert_allclose(ds.specimens[0].sim_frequencies, f[[0, 3, 6]])
+    st = DSR().settings(ds.specimens[1])
+    assert st["temperature_C"] == 40.0 and st["frequencies_Hz"] == pytest.approx(list(f[[0, 3, 6]]))
+    d = tmp_path / "spec"
+    d.mkdir()
+    build_specimen(8e-3, 2e-3, 1e-3).save(d / "A.npz")
+    with pytest.raises(InputError, match="specimen B has no DEM specimen"):
+        read_dsr_sweeps(p, d, n_frequencies=3, params=wlf)
+    for sid in ("B", "C"):
+        build_specimen(8e-3, 2e-3, 1e-3).save(d / f"{sid}.npz")
+    ds = read_dsr_sweeps(p, d, n_frequencies=3, params=wlf)
+    assert ds.specimens[0].spec_path.endswith("A.npz") and ds.specimens[0].spec.n == 147
