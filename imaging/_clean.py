@@ -1,4 +1,4 @@
-"""Mask noise before the separation: specks in the mortar (and, optionally, pin holes in the stones).
+"""Mask noise before the separation: specks in the mortar, pin holes in the stones.
 
 A grain mask from hand labelling or thresholding has specks of a few pixels in the mortar (sand,
 noise) and pin holes inside stones (a pore, a glint, a missed pixel). A speck above the minimum
@@ -11,14 +11,17 @@ regional maxima (:func:`typical_half_width`):
 - a piece of mask (8-connected) is a speck, not a stone, when its area is at most π (``SPECK_FRAC`` w)²
   (on by default);
 - a hole (a background component enclosed by the mask, not touching the frame) is a pin hole, and is
-  filled, when its area is at most π (``HOLE_FRAC`` w)² and it is round (at most ``HOLE_ROUNDNESS`` ×
-  the area of its inscribed disk). **Off by default** (``HOLE_FRAC = 0``): in a packing above 90 %
-  the mortar left where three stones meet is a pocket of a few pixels, as small and as round as a pin
-  hole, and it is the only evidence of the contacts that end there: filling holes of up to
-  π (0.2 w)² px took the independent ellipse packings at 96 % from −9 to −43 % (seeds 1-4), and a
-  fixed 6 px fill to −65 %. Pin holes therefore still over-split (bench/imaging.py, the noisy
-  polygon packings); ``clean_mask(mask, hole_frac=0.2)`` is there for a mask known to have no
-  pockets, e.g. below 85 % coverage.
+  filled, when it is a small **disk**: its area at most π (``HOLE_FRAC`` w)², its inscribed radius
+  ``r_in`` (the largest distance from a hole pixel to the mask) at least ``HOLE_MIN_R`` = 1.4 px, and
+  every pixel within ``HOLE_ROUNDNESS`` × ``r_in`` of its centroid. The mortar left where three or
+  more stones meet is a (concave) polygon whose corners run out along the contacts (a digital
+  triangle reaches about 2 r_in from its centroid), or a gap one or two pixels wide along a contact
+  (r_in = 1): it stays, as the only evidence of the contacts that end there. An earlier rule, a round
+  hole by area (area ≤ 1.5 π (r_in + 0.5)²) up to π (0.2 w)², filled those pockets too and took the
+  independent ellipse packings at 96 % from −9 to −43 % (seeds 1-4); the disk test fills 0-1 pocket
+  per image there (8 seeds, every generator; no count changed on the ellipse and mosaic packings) and
+  took the noisy polygon packings (tests/imaging/indep.py) at 75-90 % from +54 … +68 % to −2 … +18 %
+  (mean of 8 seeds, bench/imaging.py).
 
 The cleaned mask is used for the separation only: the grains are cut back to the given mask, so a
 speck stays its phase with grain 0 (as pieces under the minimum area always did) and a filled hole
@@ -30,23 +33,28 @@ import cv2
 import numpy as np
 
 #: a hole up to pi (HOLE_FRAC w)^2 px is a pin hole (w = the stones' typical half-width)
-HOLE_FRAC = 0.0  # off: see the module docstring
-#: ... and about as round as a disk: area <= HOLE_ROUNDNESS x pi r_in^2 (a disk 1, an equilateral
-#: triangle 1.65; the mortar pocket where three stones meet is a concave triangle or a sliver)
-HOLE_ROUNDNESS = 1.5
+HOLE_FRAC = 0.4
+#: ... and a disk: every pixel of the hole lies within its inscribed radius r_in (the largest distance
+#: from a hole pixel to the mask) of its centroid, to HOLE_ROUNDNESS x r_in (digital disks of radius
+#: 1-8 px: 0.7-0.98; a digital triangle about 2, the pocket left where three convex stones meet more:
+#: its corners run out along the contacts)
+HOLE_ROUNDNESS = 1.0
+#: ... at least this inscribed radius: a hole of 1-4 px one or two pixels wide (r_in = 1) is the gap a
+#: contact leaves, not a pin hole (a digital disk of radius 1, the 5-px cross, has r_in = sqrt 2)
+HOLE_MIN_R = 1.4
 #: an isolated piece up to pi (SPECK_FRAC w)^2 px is a speck
 SPECK_FRAC = 0.15
 
 
 def _fill_holes(mask, max_px, round_only=False):
     """Fill the background components of ``mask`` (4-connected) that do not touch the frame and have
-    at most ``max_px`` pixels; with ``round_only`` only those about as round as a disk (area at most
-    :data:`HOLE_ROUNDNESS` × π r², r = the hole's inscribed radius + 0.5 px). Returns (filled mask,
-    number filled)."""
+    at most ``max_px`` pixels; with ``round_only`` only the disks among them (an inscribed radius
+    ``r_in`` of at least :data:`HOLE_MIN_R` and every pixel within :data:`HOLE_ROUNDNESS` × ``r_in``
+    of the hole's centroid). Returns (filled mask, number filled)."""
     from scipy import ndimage as ndi
 
     bg = (mask == 0).astype(np.uint8)
-    n, lab, st, _ = cv2.connectedComponentsWithStats(bg, connectivity=4)
+    n, lab, st, cen = cv2.connectedComponentsWithStats(bg, connectivity=4)
     if n <= 1:
         return mask, 0
     x, y, w, h, a = (st[:, k] for k in range(5))
@@ -54,10 +62,15 @@ def _fill_holes(mask, max_px, round_only=False):
     inner = (x > 0) & (y > 0) & (x + w < cols) & (y + h < rows) & (a <= max_px)
     inner[0] = False
     if round_only and inner.any():
-        d = cv2.distanceTransform(bg, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
         idx = np.flatnonzero(inner)
-        r_in = np.asarray(ndi.maximum(d, lab, idx), float) + 0.5
-        inner[idx] &= a[idx] <= HOLE_ROUNDNESS * np.pi * r_in ** 2
+        sel = inner[lab]
+        yy, xx = np.nonzero(sel)
+        li = lab[yy, xx]
+        d = cv2.distanceTransform(bg, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        r_in = np.asarray(ndi.maximum(d, lab, idx), float)
+        r_out2 = np.zeros(n)
+        np.maximum.at(r_out2, li, (xx - cen[li, 0]) ** 2 + (yy - cen[li, 1]) ** 2)
+        inner[idx] &= (r_in >= HOLE_MIN_R) & (np.sqrt(r_out2[idx]) <= HOLE_ROUNDNESS * r_in)
     if not inner.any():
         return mask, 0
     out = mask.copy()

@@ -48,18 +48,73 @@ def test_small_stones_are_not_specks():
     assert int(separate_grains(lab, 0.1)[0].max()) == 13
 
 
-def test_hole_filling_is_off_by_default_and_round_only():
-    # a round pin hole (r 2 px) and a sliver (2 x 14 px) inside a 40 px square: by default no hole is
-    # filled (a pocket of mortar where stones meet looks the same); asked to, only the round one
-    m = np.zeros((80, 80), np.uint8)
-    m[20:60, 20:60] = 1
-    cv2.circle(m, (32, 40), 2, 0, -1)
-    m[28:42, 50:52] = 0
-    c0, i0 = clean_mask(m)
-    assert i0["n_holes_filled"] == 0 and np.array_equal(c0, m)
-    c1, i1 = clean_mask(m, hole_frac=0.3)
-    assert i1["n_holes_filled"] == 1
-    assert c1[40, 32] == 1 and c1[34, 50] == 0 and c1[34, 51] == 0
+def test_pin_holes_are_filled_pockets_and_slivers_are_not():
+    # inside a 40 px square: round pin holes (digital disks of radius 1, 2, 3) are filled by default; a
+    # sliver (2 x 14 px), a triangle (the pocket straight faces leave) and a 1 px gap are not
+    m = np.zeros((90, 90), np.uint8)
+    m[10:80, 10:80] = 1
+    for x, y, r in ((25, 25, 1), (45, 25, 2), (65, 25, 3)):
+        cv2.circle(m, (x, y), r, 0, -1)
+    m[40:54, 22:24] = 0
+    cv2.fillPoly(m, [np.array([[50, 42], [60, 60], [42, 58]], np.int32)], 0)
+    m[70, 30] = 0
+    c, info = clean_mask(m)
+    assert info["n_holes_filled"] == 3
+    assert c[25, 25] == 1 and c[25, 45] == 1 and c[25, 65] == 1
+    assert c[45, 22] == 0 and c[55, 50] == 0 and c[70, 30] == 0
+    # hole_frac=0 turns the filling off
+    assert clean_mask(m, hole_frac=0.0)[1]["n_holes_filled"] == 0
+
+
+def test_pocket_where_three_stones_meet_is_not_filled():
+    # three disks of radius 20 whose centres are 38 px apart overlap in pairs and enclose the concave
+    # triangle between them: as small as a pin hole near its centre, but its corners run out along the
+    # contacts, so it stays (it is the only evidence of the three contacts)
+    m = np.zeros((120, 120), np.uint8)
+    for k in range(3):
+        t = np.pi / 2 + 2 * np.pi * k / 3
+        cv2.circle(m, (int(round(60 + 22 * np.cos(t))), int(round(60 - 22 * np.sin(t)))), 20, 1, -1)
+    bg = (m == 0).astype(np.uint8)
+    n, lab = cv2.connectedComponents(bg, connectivity=4)
+    assert n == 3  # the outside and the pocket
+    c, info = clean_mask(m)
+    assert info["n_holes_filled"] == 0 and np.array_equal(c, m)
+
+
+def _stones_with_pin_holes(seed=0):
+    """Twelve separate 36 x 28 px stones, each with two pin holes (disks of radius 1-2 px) off its
+    centre; their true count is 12."""
+    rng = np.random.default_rng(seed)
+    lab = np.ones((200, 400), np.uint8)
+    for k in range(12):
+        r, c = 20 + 90 * (k // 6), 20 + 62 * (k % 6)
+        lab[r:r + 36, c:c + 28] = 2
+        for dy, dx in ((10, 9), (25, 18)):
+            y, x = r + dy + int(rng.integers(-2, 3)), c + dx + int(rng.integers(-2, 3))
+            cv2.circle(lab, (x, y), int(rng.integers(1, 3)), 1, -1)
+    return lab
+
+
+def test_pin_holes_do_not_split_stones():
+    # a pin hole breaks the stone's distance-transform ridge into a ring of maxima, and its rim is as
+    # concave as a contact's pocket: without the filling the twelve stones are split into more pieces
+    lab = _stones_with_pin_holes()
+    g, _, sc = separate_grains(lab, 0.1, return_scores=True)
+    assert sc["mask_clean"]["n_holes_filled"] == 24
+    assert int(g.max()) == 12
+    # the grains lie on the given mask: a filled hole stays mortar (grain 0)
+    assert np.all(g[lab != 2] == 0)
+    assert int(separate_grains(lab, 0.1, clean=False)[0].max()) > 12
+
+
+def test_noisy_polygon_packing_count():
+    # the independent crushed-stone packing with hand-labelling noise (pin holes, edge jitter, specks):
+    # main's separation counted +54 ... +78 % here (75 % coverage, seeds 1-8), the target is +-20 %
+    for seed in (3, 5):
+        g, mask, _ = polygon_mosaic(300, 300, 0.75, seed=seed)
+        n_true = int(g.max())
+        n = int(separate_grains(np.where(mask > 0, 2, 1).astype(np.uint8), 0.1)[0].max())
+        assert abs(n - n_true) <= 0.20 * n_true, (seed, n, n_true)
 
 
 def test_polygon_mosaic_truth():
