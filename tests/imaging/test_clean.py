@@ -139,3 +139,18 @@ def test_polygon_mosaic_truth():
     assert 0.002 < differ.mean() < 0.05
     inner = cv2.erode((g > 0).astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
     assert differ[inner].mean() < 0.01  # inside the stones only the pin holes
+
+
+def test_full_packing_keeps_its_pockets():
+    # the independent ellipse packing at 96 %: the mortar is left in many small enclosed pockets where
+    # stones meet, as small as pin holes; the disk test fills at most one of them (a rule by area and
+    # roundness alone filled them and took the count from -9 to -43 %)
+    from indep import ellipse_mosaic
+
+    for seed in (1, 2):
+        g, _ = ellipse_mosaic(300, 300, 34, 0.96, seed=seed)
+        m = (g > 0).astype(np.uint8)
+        n_bg, _, st, _ = cv2.connectedComponentsWithStats(1 - m, connectivity=4)
+        n_small = int(np.count_nonzero(st[1:, cv2.CC_STAT_AREA] <= 60))
+        assert n_small >= 10
+        assert clean_mask(m)[1]["n_holes_filled"] <= 1
