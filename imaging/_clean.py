@@ -6,7 +6,9 @@ grain area is counted as a grain; a pin hole pulls the distance transform to zer
 its ridge breaks into a ring of maxima around the hole, and the hole's rim is concave as a real
 contact's mortar pocket is, so the stone is over-split. Both are judged against the stones' own
 scale, the typical half-width ``w`` = the area-weighted median height of the distance transform's
-regional maxima (:func:`typical_half_width`):
+regional maxima (:func:`typical_half_width`), measured again on the mask with its pin holes filled
+(they pull it down: 17.7 → 22.0 px on a noisy polygon packing at 75 %), so that a cleaned mask is
+not changed by a second cleaning:
 
 - a piece of mask (8-connected) is a speck, not a stone, when its area is at most π (``SPECK_FRAC`` w)²
   (on by default);
@@ -106,9 +108,18 @@ def clean_mask(mask, hole_frac=HOLE_FRAC, speck_frac=SPECK_FRAC):
     if not m.any() or (hole_frac <= 0 and speck_frac <= 0):
         return m, info
     w = typical_half_width(m)
+    m0, n1 = m, 0
+    for _ in range(3):  # pin holes pull the half-width down: measure it again on the filled mask
+        hole_px = np.pi * (hole_frac * w) ** 2
+        m, n1 = _fill_holes(m0, hole_px, round_only=True) if hole_px >= 1 else (m0, 0)
+        if n1 == 0:
+            break
+        w1 = typical_half_width(m)
+        if w1 <= w + 0.25:
+            break
+        w = w1
     hole_px = np.pi * (hole_frac * w) ** 2
     speck_px = np.pi * (speck_frac * w) ** 2
-    m, n1 = _fill_holes(m, hole_px, round_only=True) if hole_px >= 1 else (m, 0)
     n_specks = 0
     if speck_px >= 1:
         n, lab, st, _ = cv2.connectedComponentsWithStats(m, connectivity=8)

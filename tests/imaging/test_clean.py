@@ -154,3 +154,15 @@ def test_full_packing_keeps_its_pockets():
         n_small = int(np.count_nonzero(st[1:, cv2.CC_STAT_AREA] <= 60))
         assert n_small >= 10
         assert clean_mask(m)[1]["n_holes_filled"] <= 1
+
+
+def test_cleaning_is_idempotent():
+    # pin holes pull the stones' half-width down; it is measured again on the filled mask, so a mask
+    # cleaned once is not changed by a second cleaning (the hole and speck limits scale with it)
+    _, mask, _ = polygon_mosaic(300, 300, 0.75, seed=3)
+    c1, i1 = clean_mask(mask)
+    c2, i2 = clean_mask(c1)
+    assert i1["n_holes_filled"] > 20
+    assert i2["n_holes_filled"] == 0 and i2["n_specks"] == 0
+    assert np.array_equal(c1, c2)
+    assert i2["half_width_px"] == pytest.approx(i1["half_width_px"])
