@@ -75,11 +75,14 @@ class SegmentParams:
     dark_voids: bool = True       # dark-aggregate images: near-black holes ringed by mortar are voids (a scan's voids
     #                               are dark however the aggregates are shown), not the brightest "stones"
     dark_void_ratio: float = 0.15  # ... below this fraction of the mortar's raw grey level
+    dark_void_tone: bool = True   # ... as black as the round holes (a lighter black piece is a stone clipped to black)
     off_tone: bool = True         # stones on the other side of the mortar tone (a black basalt in a photo,
     #                               a white quartzite in a dark-aggregate scan) are found as large compact regions
     off_tone_ratio: float = 0.8   # ... below this fraction of the mortar level (stones-bright scale)
     off_tone_mm2: float = 3.0     # ... of at least this area after an opening of off_tone_open_mm
     off_tone_open_mm: float = 0.35
+    off_tone_halo_px: float = 5.0  # ... at least half of it farther than this from the stones (a sharpening halo
+    #                                is a band along them); 0 off
     off_tone_min_level: float = 0.3  # ... whose median is above this (darker regions are voids), unless the
     #                                  image's voids are dark on the other side (a scan: dark_voids found)
     size_prior: object = "auto"   # dense packings: split merged-looking pieces by the typical stone area
@@ -394,16 +397,31 @@ def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     # an image with dark holes: most of the black pieces are round, they make 0.2 % of the specimen, and
     # there are more round ones than round voids on the stones-bright scale (an inverted photo's voids;
     # measured: 55-95 against 17-26 on the realistic scans, 11 against 138 on imaging.synth's inverted scan)
-    if round_area < 0.002 * np.count_nonzero(mask) or round_area < 0.5 * tested_area:
+    if round_area < 0.002 * np.count_nonzero(mask):
         return None
+    n_round2 = 0
     if other_voids is not None:
         n2, lab2, st2, _ = cv2.connectedComponentsWithStats(other_voids.astype(np.uint8), connectivity=8)
         n_round2 = _round_pieces(lab2, st2, np.ones(n2, bool))[3]
         if n_round2 >= n_round:
             return None
-    # the image has dark holes: every black piece ringed by mortar is one (also two merged holes, a
-    # ragged one); the roundness only decided which side the voids are on
-    core = ok[lab]
+    if round_area < 0.5 * tested_area and n_round < max(10, 2 * n_round2):
+        return None
+    # the image has dark holes (most of the black area is round, or many more round pieces here than on
+    # the flipped scale). Every black piece ringed by mortar is one (also two merged holes, a ragged
+    # one) — but for those measurably lighter than the round holes: a hole is the blackest thing in a
+    # scan, a stone that the contrast stretch clipped nearly to black keeps some of its texture
+    # (tests/imaging/realistic.py's processed scan: holes' median grey 0.000-0.012, such stones'
+    # 0.04-0.06; up to half the black area there is stone)
+    medv = np.nan_to_num(med, nan=1.0)
+    tested = is_round & (st[:, 4] >= 20)
+    tested[0] = False
+    hole = ok.copy()
+    if p.dark_void_tone and tested.any():
+        level = float(np.median(medv[tested]))
+        lim = level + 0.3 * (0.5 * p.dark_void_ratio * m_raw - level)
+        hole &= (medv <= lim) | (st[:, 4] < 20)
+    core = hole[lab]
     # the soft edge joins the hole up to twice its level (not the midpoint to the mortar: a dark stone
     # beside a hole lies below that midpoint)
     void = _grow_labels(core.astype(np.int32), mask & (raw < 2.0 * p.dark_void_ratio * m_raw), 2) > 0
@@ -441,6 +459,14 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
     med = label_medians(g, lab, n - 1, 0.0, 3.0)
     keep = big & (np.nan_to_num(med, nan=0.0) >= (0.0 if voids_elsewhere else p.off_tone_min_level))
     keep[0] = False
+    if p.off_tone_halo_px > 0 and keep.any():
+        # the halo of a sharpened scan (unsharp masking brightens the mortar along every dark stone) is
+        # off-tone too, but it is a band along stones: a region of which less than half lies farther
+        # than off_tone_halo_px from every stone is the mortar between stones, not a stone of its own
+        d_st = cv2.distanceTransform((~stone).astype(np.uint8), cv2.DIST_L2, 3)
+        sel = lab > 0
+        n_far = np.bincount(lab[sel & (d_st > p.off_tone_halo_px)], minlength=n)
+        keep &= n_far >= 0.5 * stats[:, cv2.CC_STAT_AREA]
     out = keep[lab]
     if out.any():
         # close the pinholes the threshold left (a sparkle, a mineral grain) inside each region

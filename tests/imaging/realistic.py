@@ -45,6 +45,12 @@ VARIANTS = {
                               saw=0.06),
     # camera grey photo on white paper, whole disc
     "grey-photo-white": dict(kind="grey", background="white", cut={}, jpeg=85),
+    # issue #13's real case as closely as it is described: a *processed* grey scan of a core section —
+    # dark aggregates on bright mortar, the background masked to black (a hard edge), the disc touching
+    # the top edge of a tightly cropped frame; a scanner's tone curve (blur, unsharp masking, contrast
+    # stretch with clipping, gamma), few voids, most stones well apart from the mortar tone but some
+    # dull ones and light minerals overlapping it (plain Otsu ~0.8 here, as on the real image)
+    "scan-processed": dict(kind="scan", background="black", cut={"top": 0.0}, jpeg=92, processed=True),
 }
 
 
@@ -143,7 +149,7 @@ def realistic_core(variant="scan-touch-top", seed=0, pixel_mm=0.125, diameter_mm
     # --- voids: 2-4 % of the disc, in the mortar, soft-edged dark holes
     void = np.zeros((n_px, n_px), bool)
     soft = np.zeros((n_px, n_px), np.float32)   # 1 in the hole, falling off over ~1.5 px
-    target = rng.uniform(0.02, 0.04) * disc.sum()
+    target = rng.uniform(0.02, 0.04) * disc.sum() * (0.4 if v.get("processed") else 1.0)
     mortar_free = disc & ~cv2.dilate(stone.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
     tries = 0
     while void.sum() < target and tries < 5000:
@@ -176,6 +182,17 @@ def realistic_core(variant="scan-touch-top", seed=0, pixel_mm=0.125, diameter_mm
     tone[dull] = rng.uniform(0.28, 0.36, dull.sum())      # dull stones, close to the mortar
     tone[typ == 3] = rng.uniform(0.07, 0.11, (typ == 3).sum())  # darker than the mortar (black basalt)
     tone[0] = mortar
+    processed = bool(v.get("processed"))
+    if processed:
+        # scan tones (the scan maps a stone's photo tone t to 0.95 - 0.85 t, the mortar to 0.80): most
+        # stones 0.15-0.55, a sixth dull (0.55-0.68, the mortar's dark tail), a few lighter than it
+        s_tone = rng.uniform(0.15, 0.55, n + 1)
+        dull2 = rng.random(n + 1) < 0.17
+        s_tone[dull2] = rng.uniform(0.55, 0.68, dull2.sum())
+        typ[(typ == 3) & (rng.random(n + 1) < 0.7)] = 0   # fewer off-tone stones than in the photos
+        tone = (0.95 - s_tone) / 0.85
+        tone[typ == 3] = rng.uniform(0.07, 0.11, (typ == 3).sum())
+        tone[0] = mortar
     fine = _smooth(rng, (n_px, n_px), 1.2)     # mineral grains ~0.3 mm
     med = _smooth(rng, (n_px, n_px), 5.0)
     low = _smooth(rng, (n_px, n_px), 25.0)
@@ -285,7 +302,15 @@ def realistic_core(variant="scan-touch-top", seed=0, pixel_mm=0.125, diameter_mm
     # --- optics, sensor
     img = cv2.GaussianBlur(img, (0, 0), rng.uniform(0.7, 1.1))
     img = img + rng.normal(0, 0.012, img.shape).astype(np.float32)
-    if kind == "scan":
+    if kind == "scan" and v.get("processed"):
+        # a processed scan: unsharp masking (a halo at every edge), contrast stretch with clipping, gamma;
+        # then the background masked to pure black (a hard, aliased disc edge)
+        us_sigma, us_amount = rng.uniform(1.5, 3.0), rng.uniform(0.3, 1.0)
+        img = img + us_amount * (img - cv2.GaussianBlur(img, (0, 0), us_sigma))
+        lo, hi = np.percentile(img[disc], [rng.uniform(0.2, 2.0), rng.uniform(99.0, 99.9)])
+        img = np.clip((img - lo) / (hi - lo), 0, 1) ** rng.uniform(0.8, 1.2)
+        img = np.where(disc, img, 0.0)
+    elif kind == "scan":
         # scanner grey levels: contrast stretch between percentiles with clipping, gamma, 8 bit
         lo, hi = np.percentile(img[disc], [2.0, 99.5])
         img = np.clip((img - lo) / (hi - lo), 0, 1) ** 0.9
@@ -304,7 +329,12 @@ def realistic_core(variant="scan-touch-top", seed=0, pixel_mm=0.125, diameter_mm
             c0 = max(top0 + k, 0)
         elif side == "right":
             c1 = min(n_px - top0 - k, n_px)
-    out, labels = out[r0:r1, c0:c1], labels[r0:r1, c0:c1]
+    if v.get("processed"):
+        # a tight crop: a few pixels of black on the other sides (0.5-3 % of the diameter)
+        k = [int(round(rng.uniform(0.005, 0.03) * 2 * R)) for _ in range(3)]
+        r1 = min(r1, n_px - top0 + k[0])
+        c0, c1 = max(c0, top0 - k[1]), min(c1, n_px - top0 + k[2])
+    out, labels, ids = out[r0:r1, c0:c1], labels[r0:r1, c0:c1], ids[r0:r1, c0:c1]
     # --- JPEG
     q = v.get("jpeg")
     if q:
@@ -315,7 +345,7 @@ def realistic_core(variant="scan-touch-top", seed=0, pixel_mm=0.125, diameter_mm
     if kind == "grey" and out.ndim == 3:
         out = cv2.cvtColor(out, cv2.COLOR_RGB2GRAY)
     return Core(out, labels, px, float(diameter_mm), (c - c0, c - r0), R, variant,
-                info={"n_stones": n, "kind": kind, "background": bg, "cut": dict(v["cut"]),
+                info={"stone_ids": ids, "stone_tone": tone, "stone_type": typ, "n_stones": n, "kind": kind, "background": bg, "cut": dict(v["cut"]),
                       "coverage": float(stone.sum() / disc.sum()), "void_share": float(void.sum() / disc.sum())})
 
 

@@ -94,3 +94,32 @@ def test_no_outline_message_says_what_it_saw(tmp_path, capsys):
     assert "dark.png" in err and "--outline" in err and "--pixel-mm" in err
     assert "stands out" in err and "% of the image" in err and "about as dark or light" in err  # what it saw
     assert not (tmp_path / "s.npz").exists()
+
+
+def test_processed_scan_cli(tmp_path):
+    # issue #13's real case as described (realistic.py 'scan-processed'): a processed grey scan, dark
+    # stones on bright mortar, the background masked to pure black, the disc touching the top edge of
+    # a tight crop, unsharp masking, contrast stretch, darkest stones clipped nearly to black. The full
+    # CLI path with --diameter-mm 100 --disk-mm 1, as the held-back test runs it. Before (main 72a0387,
+    # this seed at 0.25 mm/px): IoU 0.728, under plain Otsu — the sharpening halos along the stones
+    # were taken for stones lighter than the mortar, and the clipped-black stones for holes
+    import json
+
+    from asphalt_dem.cli import main
+
+    core = realistic_core("scan-processed", 2, pixel_mm=PX)
+    assert core.image.ndim == 2 and core.labels[0].any() and not core.labels[:, 0].any()  # touches the top
+    f = tmp_path / "scan.png"
+    cv2.imwrite(str(f), core.image)
+    rc = main(["specimen", str(f), "--diameter-mm", "100", "--disk-mm", "1", "-o", str(tmp_path / "s.npz"),
+               "--json", str(tmp_path / "s.json"), "--labels-out", str(tmp_path / "l.png")])
+    assert rc == 0
+    j = json.loads((tmp_path / "s.json").read_text())
+    o = j["outline"]
+    assert o["kind"] == "circle" and abs(j["pixel_mm"] - PX) / PX <= 0.02
+    assert abs(o["visible_fraction"] - min(core.visible_fraction, 1.0)) < 0.01 and o["fit_residual_rel"] < 0.01
+    assert j["rap"]["classified"] is False and j["n_grains_by_phase"]["rap"] == 0
+    lab = cv2.imread(str(tmp_path / "l.png"), cv2.IMREAD_UNCHANGED)
+    inside = core.labels > 0
+    a, ot = iou(np.isin(lab, (2, 3)) & inside, core.labels == 2), otsu_iou_inside(core)
+    assert a >= 0.82 and a >= ot + 0.05, (a, ot)
