@@ -29,6 +29,7 @@ stays a free-form mask; a label image without 0 pixels is the full frame (prism,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from statistics import NormalDist
 
 import cv2
 import numpy as np
@@ -395,8 +396,36 @@ def _find_outline(image, mode="auto"):
     # pixels that fit the background
     # (computed only when the first tries found no circle)
     thrs.append((None, None))
+    # fourth try, the same case when even the averaged distance drowns in the background's texture (a
+    # cloth whose weave and folds are as far from a smooth colour as the mortar): the section's own
+    # texture — light stones in dark mortar — makes its local contrast (the standard deviation in a
+    # Gaussian window of max(1.5 px, 0.4 % of the image)) far higher than the cloth's; split 6 robust
+    # deviations above the level of the border pixels that fit the background, the stones and the
+    # mortar between them closed into one blob, the circle shrunk by the window's reach (below)
+    thrs.append(("texture", None))
+    tex_bias = None  # set by the texture try: the shrink of its circle (px)
     for thr, dmap in thrs:
-        if thr is None:
+        if isinstance(thr, str):
+            sw = max(1.5, 0.004 * min(rows, cols))
+            img3 = image if image.ndim == 3 else image[:, :, None]
+            tex = np.zeros((rows, cols), np.float32)
+            for ch in range(img3.shape[2]):
+                x = np.ascontiguousarray(img3[:, :, ch], np.float32)
+                mu = cv2.GaussianBlur(x, (0, 0), sw)
+                tex += np.maximum(cv2.GaussianBlur(x * x, (0, 0), sw) - mu * mu, 0.0)
+            tex = np.sqrt(tex)
+            rr_b, cc_b = _border_band(rows, cols, max(2, int(0.01 * min(rows, cols))))
+            fit_bg = dist0[rr_b, cc_b] < max(3.0 * sig, 0.02)
+            bv = tex[rr_b, cc_b][fit_bg] if np.count_nonzero(fit_bg) >= 50 else tex[rr_b, cc_b]
+            bmed = float(np.median(bv))
+            thr, dmap = max(bmed + 6.0 * 1.4826 * float(np.median(np.abs(bv - bmed))), 0.02), tex
+            # the window carries the section's contrast beyond its rim: a textured half-plane of local
+            # deviation s_in seen through a Gaussian window of sw reads s_in sqrt(Phi(-d / sw)) at a
+            # distance d outside, so the split at thr lies d = -sw Phi^-1((thr / s_in)^2) out; the
+            # circle is shrunk by that (measured: -1.6 % in the pixel size without it)
+            s_in = float(np.median(tex[tex > thr])) if np.count_nonzero(tex > thr) else thr
+            tex_bias = sw * max(0.0, -NormalDist().inv_cdf(min(max((thr / max(s_in, 1e-6)) ** 2, 1e-6), 0.5)))
+        elif thr is None:
             sm = cv2.GaussianBlur(dist0, (0, 0), max(1.5, 0.004 * min(rows, cols)))
             rr_b, cc_b = _border_band(rows, cols, max(2, int(0.01 * min(rows, cols))))
             fit_bg = dist0[rr_b, cc_b] < max(3.0 * sig, 0.02)  # the border pixels that fit the background
@@ -423,9 +452,14 @@ def _find_outline(image, mode="auto"):
             fit, seen = circle_from_blob(blob)
             if fit is not None and fit["ok"]:
                 m = circle_mask(image.shape, (fit["cx"], fit["cy"]), fit["r"])
+                if tex_bias is not None:
+                    fit["r"] -= tex_bias
+                    m = circle_mask(image.shape, (fit["cx"], fit["cy"]), fit["r"])
+                    fit["visible"] = float(m.sum()) / (np.pi * fit["r"] ** 2)
                 method = "arc-fit (RANSAC + geometric least squares" + \
                          (", disc cut by the frame" if fit["arc"] < 0.999 else "") + \
-                         (", notched outline: convex hull" if fit["notched"] else "") + ")"
+                         (", notched outline: convex hull" if fit["notched"] else "") + \
+                         (f", from the local texture, shrunk {tex_bias:.1f} px" if tex_bias is not None else "") + ")"
                 return Outline("circle", (fit["cx"], fit["cy"]), fit["r"], method, m,
                                float(min(fit["inliers"], 1 - abs(1 - fit["cover"]))), min(fit["visible"], 1.0),
                                fit["arc"], fit["residual_px"], fit["inliers"]), None

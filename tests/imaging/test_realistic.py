@@ -123,3 +123,18 @@ def test_processed_scan_cli(tmp_path):
     inside = core.labels > 0
     a, ot = iou(np.isin(lab, (2, 3)) & inside, core.labels == 2), otsu_iou_inside(core)
     assert a >= 0.82 and a >= ot + 0.05, (a, ot)
+
+
+def test_dark_core_on_textured_cloth_outline(cores):
+    # photo-black-cut-2 seed 5 at 0.25 mm/px: dark mastic on a black cloth whose weave and folds are
+    # as far from a smooth colour as the mortar (border noise 0.058), cut at the bottom and the right.
+    # Before: no outline (exit 2) — the distance from the background, averaged or not, drowns in the
+    # cloth; the section's local texture (light stones in dark mortar) finds it
+    core, res = cores("photo-black-cut-2", 5)
+    o = res.outline
+    assert o.kind == "circle" and "texture" in o.method
+    # the texture window's reach beyond the rim is taken off the circle (-1.6 % in the pixel size
+    # without that, -0.8 % with)
+    assert abs(res.pixel_mm - PX) / PX <= 0.012
+    assert abs(o.visible_fraction - core.visible_fraction) < 0.02
+    assert _agg_iou(res, core) >= 0.75 and np.count_nonzero(res.labels == 3) == 0
