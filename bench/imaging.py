@@ -253,7 +253,7 @@ def _realistic_scores(core, labels, pixel_mm):
             "pixel_err_pct": 100.0 * (pixel_mm - core.pixel_mm) / core.pixel_mm}
 
 
-def realistic(seeds=(1, 2, 3), ref_tree=None):
+def realistic(seeds=(1, 2, 3), ref_tree=None, pixel_mm=0.125, variants=None):
     """Issue #13's class of real images, drawn by an independent generator (tests/imaging/realistic.py,
     nothing from imaging.synth): processed grey scans (dark stones on bright mortar, black holes,
     black outside, the disc touching or cut by the frame on two sides), colour photos on an uneven
@@ -268,7 +268,8 @@ def realistic(seeds=(1, 2, 3), ref_tree=None):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "imaging"))
     from realistic import VARIANTS, otsu_iou_inside, realistic_core  # noqa: E402
 
-    cores = [(v, s, realistic_core(v, s)) for v in VARIANTS for s in seeds]
+    names = [v for v in VARIANTS if variants is None or any(v.startswith(x) for x in variants)]
+    cores = [(v, s, realistic_core(v, s, pixel_mm=pixel_mm)) for v in names for s in seeds]
     ref = None
     if ref_tree:
         with tempfile.TemporaryDirectory() as d:
@@ -288,7 +289,7 @@ def realistic(seeds=(1, 2, 3), ref_tree=None):
         else:
             print(f"reference tree {ref_tree}: {(r.stderr.strip().splitlines() or ['failed'])[-1]}")
     rows = []
-    print(f"\nrealistic images (tests/imaging/realistic.py, independent of imaging.synth; 100 mm, 0.125 mm/px, "
+    print(f"\nrealistic images (tests/imaging/realistic.py, independent of imaging.synth; 100 mm, {pixel_mm:g} mm/px, "
           f"--diameter-mm 100; seeds {list(seeds)}; scored inside the true disc; no RAP in the truth)")
     hdr = (f"{'variant':22s} {'seed':>4s} {'visible':>7s} {'pixel %':>8s} {'IoU agg':>7s} {'Otsu':>6s} {'void':>6s} "
            f"{'RAP %':>6s}")
@@ -297,7 +298,7 @@ def realistic(seeds=(1, 2, 3), ref_tree=None):
         row = {"variant": v, "seed": s, "visible_truth": c.visible_fraction, "iou_otsu": otsu_iou_inside(c)}
         try:
             res = process_image(c.image, diameter_mm=100.0, disk_mm=0.3)
-            row.update(_realistic_scores(c, res.labels, res.pixel_mm), visible=res.outline.visible_fraction,
+            row.update(_realistic_scores(c, res.labels, res.pixel_mm), visible=res.outline.visible_fraction, pixel_mm=pixel_mm,
                        outline=res.outline.kind)
         except Exception as e:  # noqa: BLE001 - a failed case is a row of the table
             row["error"] = str(e)[:200]
@@ -317,7 +318,7 @@ def realistic(seeds=(1, 2, 3), ref_tree=None):
     print(f"{'variant (mean over seeds)':22s} {'':4s} {'':7s} {'|pix| max':>8s} {'IoU agg':>7s} {'Otsu':>6s} {'void':>6s} "
           f"{'RAP %':>6s}"
           + ("   before: IoU agg (failed)" if ref else ""))
-    for v in VARIANTS:
+    for v in names:
         rs = [r for r in rows if r["variant"] == v and "error" not in r]
         bs = [r["before"] for r in rows if r["variant"] == v and "before" in r]
         if not rs:
@@ -465,12 +466,17 @@ def main(argv=None):
     ap.add_argument("--realistic-only", action="store_true",
                     help="only the realistic-image section (tests/imaging/realistic.py)")
     ap.add_argument("--realistic-seeds", type=int, default=3, help="seeds 1..N per realistic variant (default 3)")
+    ap.add_argument("--realistic-pixel-mm", type=float, default=0.125,
+                    help="pixel size of the realistic images (default 0.125 mm; e.g. 0.25 for a low-resolution scan)")
+    ap.add_argument("--realistic-variants", default=None, metavar="NAMES",
+                    help="comma-separated name prefixes of the realistic variants (default all)")
     ap.add_argument("--dense-generators", default=None, metavar="NAMES",
                     help="comma-separated name prefixes of the dense generators to run (e.g. 'indep polygons'); "
                          "default all: indep ellipses, synth.make_mosaic, indep polygons, indep polygons+noise")
     a = ap.parse_args(argv)
     if a.realistic_only:
-        rows = realistic(tuple(range(1, a.realistic_seeds + 1)), a.reference_tree)
+        rows = realistic(tuple(range(1, a.realistic_seeds + 1)), a.reference_tree, a.realistic_pixel_mm,
+                         a.realistic_variants.split(",") if a.realistic_variants else None)
         if a.json:
             Path(a.json).write_text(json.dumps({"realistic": rows}, indent=2, default=float) + "\n")
         return 0

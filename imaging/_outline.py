@@ -311,16 +311,29 @@ def background_distance(image):
     keep = res0 < max(3.0 * sig0, 0.05)
     if keep.sum() < 50:
         keep = np.ones(rr.size, bool)
-    coef = None
-    for _ in range(6):
-        coef, *_ = np.linalg.lstsq(A[keep], V[keep], rcond=None)
-        res = np.sqrt(((V - A @ coef) ** 2).sum(axis=1))
-        sig = 1.4826 * float(np.median(res[keep])) + 1e-4
-        new = res < max(3.0 * sig, 0.02)
-        if new.sum() < 50 or np.array_equal(new, keep):
-            keep = new if new.sum() >= 50 else keep
-            break
-        keep = new
+
+    def trimmed(keep):
+        coef = None
+        for _ in range(6):
+            coef, *_ = np.linalg.lstsq(A[keep], V[keep], rcond=None)
+            res = np.sqrt(((V - A @ coef) ** 2).sum(axis=1))
+            sig = 1.4826 * float(np.median(res[keep])) + 1e-4
+            new = res < max(3.0 * sig, 0.02)
+            if new.sum() < 50 or np.array_equal(new, keep):
+                keep = new if new.sum() >= 50 else keep
+                break
+            keep = new
+        return coef, sig
+
+    coef, sig = trimmed(keep)
+    if sig > 0.06:
+        # a strong gradient and shadow on the table, a dark disc on a fifth of the border: the border's
+        # median colour is no background colour and the first fit takes everything in (measured: a
+        # noise of 0.17 on realistic.py's photo-table-cut-left seed 4 at 0.25 mm/px). Second start: the
+        # 60 % of the border closest to its median colour
+        coef2, sig2 = trimmed(res0 <= np.percentile(res0, 60))
+        if sig2 < sig:
+            coef, sig = coef2, sig2
     res = np.sqrt(((V - A @ coef) ** 2).sum(axis=1))
     share = float(np.mean(res < max(3.0 * sig, 0.02)))
     ys = (np.arange(rows) * s - 1.0)[:, None].astype(np.float32)

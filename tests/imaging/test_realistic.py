@@ -138,3 +138,14 @@ def test_dark_core_on_textured_cloth_outline(cores):
     assert abs(res.pixel_mm - PX) / PX <= 0.012
     assert abs(o.visible_fraction - core.visible_fraction) < 0.02
     assert _agg_iou(res, core) >= 0.75 and np.count_nonzero(res.labels == 3) == 0
+
+
+def test_light_table_with_strong_shadow_outline(cores):
+    # photo-table-cut-left seed 4 at 0.25 mm/px: a strong gradient and shadow on the table and the dark
+    # disc on a fifth of the border (cut on the left). Before: "its colour scatters by 0.169" — the
+    # border's median colour was no background colour and the trimmed fit took everything in; a second
+    # start from the 60 % of the border closest to that colour fits the table (noise 0.037)
+    core, res = cores("photo-table-cut-left", 4)
+    assert res.outline.kind == "circle" and abs(res.pixel_mm - PX) / PX <= 0.02
+    assert abs(res.outline.visible_fraction - core.visible_fraction) < 0.02
+    assert _agg_iou(res, core) >= 0.75 and np.count_nonzero(res.labels == 3) == 0
