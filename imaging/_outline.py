@@ -10,7 +10,9 @@ Photo (``find_outline_photo``)
    than 60 % of the border fits one smooth colour, or it scatters by more than 0.06, there is no background (the specimen fills the frame).
 2. **Specimen mask.** Pixels whose colour differs from the background surface by more than
    ``max(6 σ, 0.04)`` (σ the border's robust noise; the Otsu split of the distance is the second
-   try), 5×5 median, closed and opened with a disk of 1 % of the image, the largest blob, holes filled.
+   try; third and fourth, for a dark specimen on a textured cloth, the distance averaged over a few
+   pixels and the section's own local texture), 5×5 median, closed and opened with a disk of 1 % of
+   the image, the largest blob, holes filled.
 3. **Circle from the visible arc.** The blob's contour points that do not lie on the image frame are
    the visible arc (where the frame cuts the disc, the contour follows the frame: those points are
    dropped). A RANSAC circle (3-point samples, inliers within ``max(1.5 px, 1.5 % r)``) is refined by

@@ -22,7 +22,10 @@ classifier looks for by construction):
 The truth is the drawn geometry: 0 outside the disc, 1 mortar (sand speckle included), 2 aggregate
 (stones ≥ 2.5 mm), 4 void; there is no RAP.
 
-``realistic_core(variant, seed)`` returns a :class:`Core`; :data:`VARIANTS` lists the variants.
+``realistic_core(variant, seed)`` returns a :class:`Core` (its ``info`` also holds the stone id map
+``stone_ids`` and per stone its photo-scale tone and type, for error break-downs); :data:`VARIANTS`
+lists the variants, ``scan-processed`` the issue's real case as described (a processed scan: black
+mask, unsharp masking, stretch clipping the darkest stones, the disc touching the top of a tight crop).
 """
 from __future__ import annotations
 

@@ -123,6 +123,9 @@ def test_processed_scan_cli(tmp_path):
     inside = core.labels > 0
     a, ot = iou(np.isin(lab, (2, 3)) & inside, core.labels == 2), otsu_iou_inside(core)
     assert a >= 0.82 and a >= ot + 0.05, (a, ot)
+    # the stones clipped nearly to black are no holes (0.2 % of the stone pixels called void; 1.7 %
+    # without the "as black as the round holes" test)
+    assert np.mean(lab[core.labels == 2] == 4) <= 0.006
 
 
 def test_dark_core_on_textured_cloth_outline(cores):
