@@ -81,6 +81,7 @@ class SegmentParams:
     off_tone_ratio: float = 0.8   # ... below this fraction of the mortar level (stones-bright scale)
     off_tone_mm2: float = 3.0     # ... of at least this area after an opening of off_tone_open_mm
     off_tone_open_mm: float = 0.35
+    off_tone_median_mm: float = 0.6  # ... found on the grey level after a median of this width (3 or 5 px; 0: none)
     off_tone_halo_px: float = 5.0  # ... at least half of it farther than this from the stones (a sharpening halo
     #                                is a band along them); 0 off
     off_tone_min_level: float = 0.3  # ... whose median is above this (darker regions are voids), unless the
@@ -435,7 +436,14 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
     rim, saw marks are thinner) and measure at least ``off_tone_mm2``; their median must lie above
     ``off_tone_min_level`` (darker regions are voids) unless the image's voids were found elsewhere
     (``voids_elsewhere``: the near-black holes of a scan). Returns (mask, count)."""
-    low = mask & ~stone & (g < p.off_tone_ratio)
+    dark = g < p.off_tone_ratio
+    k_med = 5 if p.off_tone_median_mm / pixel_mm >= 4.5 else (3 if p.off_tone_median_mm / pixel_mm >= 2.5 else 1)
+    if k_med > 1:
+        # a black stone's sparkle (light mineral grains of a few px) pierces its region; a median of the
+        # grey level sees through it — the same as the median (majority) of the thresholded mask, which
+        # is cheaper (measured on the realistic variants at 0.125 mm/px: +0.001 ... +0.010 aggregate IoU)
+        dark = cv2.medianBlur(dark.astype(np.uint8), k_med) > 0
+    low = mask & ~stone & dark
     if not voids_elsewhere:
         low &= ~void | (g >= p.off_tone_min_level)
     else:
