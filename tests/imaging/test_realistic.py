@@ -152,3 +152,17 @@ def test_light_table_with_strong_shadow_outline(cores):
     assert res.outline.kind == "circle" and abs(res.pixel_mm - PX) / PX <= 0.02
     assert abs(res.outline.visible_fraction - core.visible_fraction) < 0.02
     assert _agg_iou(res, core) >= 0.75 and np.count_nonzero(res.labels == 3) == 0
+
+
+def test_black_stones_sparkle_does_not_pierce_them():
+    # photo-black-cut-2 seed 4 at full resolution (0.125 mm/px): the black basalts' sparkle (light
+    # mineral grains of a few px) pierced their off-tone regions, which then fell apart in the opening.
+    # Found on the 5x5 majority of the thresholded grey level: 68 % of their pixels aggregate (61 %
+    # without the median, SegmentParams(off_tone_median_mm=0))
+    core = realistic_core("photo-black-cut-2", 4, pixel_mm=0.125)
+    ids = core.info["stone_ids"]
+    black = (ids > 0) & np.isin(ids, np.flatnonzero(core.info["stone_type"] == 3))
+    assert black.sum() > 20000  # the precondition: such stones are there
+    res = process_image(core.image, diameter_mm=100.0, disk_mm=0.5)
+    assert np.isin(res.labels, (2, 3))[black].mean() >= 0.65
+    assert _agg_iou(res, core) >= 0.84 and np.count_nonzero(res.labels == 3) == 0
