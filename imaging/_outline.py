@@ -10,7 +10,9 @@ Photo (``find_outline_photo``)
    than 60 % of the border fits one smooth colour, or it scatters by more than 0.06, there is no background (the specimen fills the frame).
 2. **Specimen mask.** Pixels whose colour differs from the background surface by more than
    ``max(6 σ, 0.04)`` (σ the border's robust noise; the Otsu split of the distance is the second
-   try), 5×5 median, closed and opened with a disk of 1 % of the image, the largest blob, holes filled.
+   try; third and fourth, for a dark specimen on a textured cloth, the distance averaged over a few
+   pixels and the section's own local texture), 5×5 median, closed and opened with a disk of 1 % of
+   the image, the largest blob, holes filled.
 3. **Circle from the visible arc.** The blob's contour points that do not lie on the image frame are
    the visible arc (where the frame cuts the disc, the contour follows the frame: those points are
    dropped). A RANSAC circle (3-point samples, inliers within ``max(1.5 px, 1.5 % r)``) is refined by
@@ -29,6 +31,7 @@ stays a free-form mask; a label image without 0 pixels is the full frame (prism,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from statistics import NormalDist
 
 import cv2
 import numpy as np
@@ -310,16 +313,29 @@ def background_distance(image):
     keep = res0 < max(3.0 * sig0, 0.05)
     if keep.sum() < 50:
         keep = np.ones(rr.size, bool)
-    coef = None
-    for _ in range(6):
-        coef, *_ = np.linalg.lstsq(A[keep], V[keep], rcond=None)
-        res = np.sqrt(((V - A @ coef) ** 2).sum(axis=1))
-        sig = 1.4826 * float(np.median(res[keep])) + 1e-4
-        new = res < max(3.0 * sig, 0.02)
-        if new.sum() < 50 or np.array_equal(new, keep):
-            keep = new if new.sum() >= 50 else keep
-            break
-        keep = new
+
+    def trimmed(keep):
+        coef = None
+        for _ in range(6):
+            coef, *_ = np.linalg.lstsq(A[keep], V[keep], rcond=None)
+            res = np.sqrt(((V - A @ coef) ** 2).sum(axis=1))
+            sig = 1.4826 * float(np.median(res[keep])) + 1e-4
+            new = res < max(3.0 * sig, 0.02)
+            if new.sum() < 50 or np.array_equal(new, keep):
+                keep = new if new.sum() >= 50 else keep
+                break
+            keep = new
+        return coef, sig
+
+    coef, sig = trimmed(keep)
+    if sig > 0.06:
+        # a strong gradient and shadow on the table, a dark disc on a fifth of the border: the border's
+        # median colour is no background colour and the first fit takes everything in (measured: a
+        # noise of 0.17 on realistic.py's photo-table-cut-left seed 4 at 0.25 mm/px). Second start: the
+        # 60 % of the border closest to its median colour
+        coef2, sig2 = trimmed(res0 <= np.percentile(res0, 60))
+        if sig2 < sig:
+            coef, sig = coef2, sig2
     res = np.sqrt(((V - A @ coef) ** 2).sum(axis=1))
     share = float(np.mean(res < max(3.0 * sig, 0.02)))
     ys = (np.arange(rows) * s - 1.0)[:, None].astype(np.float32)
@@ -395,8 +411,36 @@ def _find_outline(image, mode="auto"):
     # pixels that fit the background
     # (computed only when the first tries found no circle)
     thrs.append((None, None))
+    # fourth try, the same case when even the averaged distance drowns in the background's texture (a
+    # cloth whose weave and folds are as far from a smooth colour as the mortar): the section's own
+    # texture — light stones in dark mortar — makes its local contrast (the standard deviation in a
+    # Gaussian window of max(1.5 px, 0.4 % of the image)) far higher than the cloth's; split 6 robust
+    # deviations above the level of the border pixels that fit the background, the stones and the
+    # mortar between them closed into one blob, the circle shrunk by the window's reach (below)
+    thrs.append(("texture", None))
+    tex_bias = None  # set by the texture try: the shrink of its circle (px)
     for thr, dmap in thrs:
-        if thr is None:
+        if isinstance(thr, str):
+            sw = max(1.5, 0.004 * min(rows, cols))
+            img3 = image if image.ndim == 3 else image[:, :, None]
+            tex = np.zeros((rows, cols), np.float32)
+            for ch in range(img3.shape[2]):
+                x = np.ascontiguousarray(img3[:, :, ch], np.float32)
+                mu = cv2.GaussianBlur(x, (0, 0), sw)
+                tex += np.maximum(cv2.GaussianBlur(x * x, (0, 0), sw) - mu * mu, 0.0)
+            tex = np.sqrt(tex)
+            rr_b, cc_b = _border_band(rows, cols, max(2, int(0.01 * min(rows, cols))))
+            fit_bg = dist0[rr_b, cc_b] < max(3.0 * sig, 0.02)
+            bv = tex[rr_b, cc_b][fit_bg] if np.count_nonzero(fit_bg) >= 50 else tex[rr_b, cc_b]
+            bmed = float(np.median(bv))
+            thr, dmap = max(bmed + 6.0 * 1.4826 * float(np.median(np.abs(bv - bmed))), 0.02), tex
+            # the window carries the section's contrast beyond its rim: a textured half-plane of local
+            # deviation s_in seen through a Gaussian window of sw reads s_in sqrt(Phi(-d / sw)) at a
+            # distance d outside, so the split at thr lies d = -sw Phi^-1((thr / s_in)^2) out; the
+            # circle is shrunk by that (measured: -1.6 % in the pixel size without it)
+            s_in = float(np.median(tex[tex > thr])) if np.count_nonzero(tex > thr) else thr
+            tex_bias = sw * max(0.0, -NormalDist().inv_cdf(min(max((thr / max(s_in, 1e-6)) ** 2, 1e-6), 0.5)))
+        elif thr is None:
             sm = cv2.GaussianBlur(dist0, (0, 0), max(1.5, 0.004 * min(rows, cols)))
             rr_b, cc_b = _border_band(rows, cols, max(2, int(0.01 * min(rows, cols))))
             fit_bg = dist0[rr_b, cc_b] < max(3.0 * sig, 0.02)  # the border pixels that fit the background
@@ -423,9 +467,14 @@ def _find_outline(image, mode="auto"):
             fit, seen = circle_from_blob(blob)
             if fit is not None and fit["ok"]:
                 m = circle_mask(image.shape, (fit["cx"], fit["cy"]), fit["r"])
+                if tex_bias is not None:
+                    fit["r"] -= tex_bias
+                    m = circle_mask(image.shape, (fit["cx"], fit["cy"]), fit["r"])
+                    fit["visible"] = float(m.sum()) / (np.pi * fit["r"] ** 2)
                 method = "arc-fit (RANSAC + geometric least squares" + \
                          (", disc cut by the frame" if fit["arc"] < 0.999 else "") + \
-                         (", notched outline: convex hull" if fit["notched"] else "") + ")"
+                         (", notched outline: convex hull" if fit["notched"] else "") + \
+                         (f", from the local texture, shrunk {tex_bias:.1f} px" if tex_bias is not None else "") + ")"
                 return Outline("circle", (fit["cx"], fit["cy"]), fit["r"], method, m,
                                float(min(fit["inliers"], 1 - abs(1 - fit["cover"]))), min(fit["visible"], 1.0),
                                fit["arc"], fit["residual_px"], fit["inliers"]), None

@@ -94,3 +94,75 @@ def test_no_outline_message_says_what_it_saw(tmp_path, capsys):
     assert "dark.png" in err and "--outline" in err and "--pixel-mm" in err
     assert "stands out" in err and "% of the image" in err and "about as dark or light" in err  # what it saw
     assert not (tmp_path / "s.npz").exists()
+
+
+def test_processed_scan_cli(tmp_path):
+    # issue #13's real case as described (realistic.py 'scan-processed'): a processed grey scan, dark
+    # stones on bright mortar, the background masked to pure black, the disc touching the top edge of
+    # a tight crop, unsharp masking, contrast stretch, darkest stones clipped nearly to black. The full
+    # CLI path with --diameter-mm 100 --disk-mm 1, as the held-back test runs it. Before (main 72a0387,
+    # this seed at 0.25 mm/px): IoU 0.728, under plain Otsu — the sharpening halos along the stones
+    # were taken for stones lighter than the mortar, and the clipped-black stones for holes
+    import json
+
+    from asphalt_dem.cli import main
+
+    core = realistic_core("scan-processed", 2, pixel_mm=PX)
+    assert core.image.ndim == 2 and core.labels[0].any() and not core.labels[:, 0].any()  # touches the top
+    f = tmp_path / "scan.png"
+    cv2.imwrite(str(f), core.image)
+    rc = main(["specimen", str(f), "--diameter-mm", "100", "--disk-mm", "1", "-o", str(tmp_path / "s.npz"),
+               "--json", str(tmp_path / "s.json"), "--labels-out", str(tmp_path / "l.png")])
+    assert rc == 0
+    j = json.loads((tmp_path / "s.json").read_text())
+    o = j["outline"]
+    assert o["kind"] == "circle" and abs(j["pixel_mm"] - PX) / PX <= 0.02
+    assert abs(o["visible_fraction"] - min(core.visible_fraction, 1.0)) < 0.01 and o["fit_residual_rel"] < 0.01
+    assert j["rap"]["classified"] is False and j["n_grains_by_phase"]["rap"] == 0
+    lab = cv2.imread(str(tmp_path / "l.png"), cv2.IMREAD_UNCHANGED)
+    inside = core.labels > 0
+    a, ot = iou(np.isin(lab, (2, 3)) & inside, core.labels == 2), otsu_iou_inside(core)
+    assert a >= 0.82 and a >= ot + 0.05, (a, ot)
+    # the stones clipped nearly to black are no holes (0.2 % of the stone pixels called void; 1.7 %
+    # without the "as black as the round holes" test)
+    assert np.mean(lab[core.labels == 2] == 4) <= 0.006
+
+
+def test_dark_core_on_textured_cloth_outline(cores):
+    # photo-black-cut-2 seed 5 at 0.25 mm/px: dark mastic on a black cloth whose weave and folds are
+    # as far from a smooth colour as the mortar (border noise 0.058), cut at the bottom and the right.
+    # Before: no outline (exit 2) — the distance from the background, averaged or not, drowns in the
+    # cloth; the section's local texture (light stones in dark mortar) finds it
+    core, res = cores("photo-black-cut-2", 5)
+    o = res.outline
+    assert o.kind == "circle" and "texture" in o.method
+    # the texture window's reach beyond the rim is taken off the circle (-1.6 % in the pixel size
+    # without that, -0.8 % with)
+    assert abs(res.pixel_mm - PX) / PX <= 0.012
+    assert abs(o.visible_fraction - core.visible_fraction) < 0.02
+    assert _agg_iou(res, core) >= 0.75 and np.count_nonzero(res.labels == 3) == 0
+
+
+def test_light_table_with_strong_shadow_outline(cores):
+    # photo-table-cut-left seed 4 at 0.25 mm/px: a strong gradient and shadow on the table and the dark
+    # disc on a fifth of the border (cut on the left). Before: "its colour scatters by 0.169" — the
+    # border's median colour was no background colour and the trimmed fit took everything in; a second
+    # start from the 60 % of the border closest to that colour fits the table (noise 0.037)
+    core, res = cores("photo-table-cut-left", 4)
+    assert res.outline.kind == "circle" and abs(res.pixel_mm - PX) / PX <= 0.02
+    assert abs(res.outline.visible_fraction - core.visible_fraction) < 0.02
+    assert _agg_iou(res, core) >= 0.75 and np.count_nonzero(res.labels == 3) == 0
+
+
+def test_black_stones_sparkle_does_not_pierce_them():
+    # photo-black-cut-2 seed 4 at full resolution (0.125 mm/px): the black basalts' sparkle (light
+    # mineral grains of a few px) pierced their off-tone regions, which then fell apart in the opening.
+    # Found on the 5x5 majority of the thresholded grey level: 68 % of their pixels aggregate (61 %
+    # without the median, SegmentParams(off_tone_median_mm=0))
+    core = realistic_core("photo-black-cut-2", 4, pixel_mm=0.125)
+    ids = core.info["stone_ids"]
+    black = (ids > 0) & np.isin(ids, np.flatnonzero(core.info["stone_type"] == 3))
+    assert black.sum() > 20000  # the precondition: such stones are there
+    res = process_image(core.image, diameter_mm=100.0, disk_mm=0.5)
+    assert np.isin(res.labels, (2, 3))[black].mean() >= 0.65
+    assert _agg_iou(res, core) >= 0.84 and np.count_nonzero(res.labels == 3) == 0
