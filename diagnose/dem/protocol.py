@@ -370,6 +370,48 @@ def post_peak_displacements(d_mm, f_kN, fractions):
     return out
 
 
+#: the pre-peak rise is read horizontally at these fractions of the measured peak load (see ``rise_levels``)
+RISE_FRACTIONS = (0.2, 0.4, 0.6)
+#: … when the measured curve has at least this many points between its origin and its peak (a dense curve); a
+#: sparse curve (origin, peak, post-peak points) has no pre-peak component
+RISE_MIN_POINTS = 3
+
+
+def rise_levels(ms):
+    """The load levels (kN) at which a measured curve's rise is read: ``RISE_FRACTIONS`` × its peak, or none
+    when the curve has fewer than ``RISE_MIN_POINTS`` points before its peak."""
+    i = ms.peak_index
+    n_pre = int(np.count_nonzero((ms.displacement_mm > 0) & (np.arange(len(ms.displacement_mm)) < i)))
+    if n_pre < RISE_MIN_POINTS:
+        return np.zeros(0)
+    return ms.peak_kN * np.asarray(RISE_FRACTIONS, float)
+
+
+def rise_displacements(d_mm, f_kN, levels_kN):
+    """Displacement where a curve first reaches each load level (linear between points), on its way to its
+    peak. A first crossing is unmoved by a drop after it (a first crack before the peak, after which the
+    curve climbs again), where a load read at a fixed displacement jumps with it. A curve whose peak stays
+    below a level gives its secant extrapolated to the level (d_peak × level / peak): continuous in the
+    parameters, and larger than any displacement the curve reaches."""
+    d = np.asarray(d_mm, float)
+    f = np.asarray(f_kN, float)
+    i = int(np.argmax(f))
+    pk = f[i]
+    out = np.empty(len(levels_kN))
+    for k, lvl in enumerate(np.asarray(levels_kN, float)):
+        if lvl > pk or pk <= 0:
+            out[k] = d[i] * lvl / pk if pk > 0 else np.inf
+            continue
+        j = int(np.flatnonzero(f[: i + 1] >= lvl)[0])
+        if j == 0:
+            out[k] = d[0]
+            continue
+        a = j - 1
+        t = (lvl - f[a]) / (f[j] - f[a]) if f[j] != f[a] else 1.0
+        out[k] = d[a] + t * (d[j] - d[a])
+    return out
+
+
 class ITT(VirtualTest):
     """The indirect tensile test against measured load–displacement curves (dense or sparse points)."""
 
@@ -403,8 +445,11 @@ class ITT(VirtualTest):
     def residual_parts(self, ms, result):
         """The residual components of one specimen (percent):
 
-        * ``pre_peak``: simulated − measured load at the measured displacements before the peak, % of the
-          measured peak;
+        * ``pre_peak``: the rise, read horizontally: at ``RISE_FRACTIONS`` of the measured peak load, the
+          displacement where the simulated curve first reaches that load minus the measured one, % of the
+          measured one (a compliance error: −100·ln of a stiffness ratio, to first order); dense curves only
+          (``rise_levels``). A load read at fixed displacements, as it was, jumps wherever a first crack drops
+          the load before the peak (a 0.1 % parameter change moved it by 17 % of the peak on 380-disk discs);
         * ``peak_load``: peak-load error, %; ``displacement_at_peak``: its displacement's error, %;
         * ``post_peak``: at each measured post-peak point (load fraction φ of the measured peak), the
           displacement where the simulated load first falls to φ × its own peak, minus the measured one,
@@ -414,8 +459,10 @@ class ITT(VirtualTest):
         d, f = ms.displacement_mm, ms.load_kN
         i = ms.peak_index
         pk, dpk = ms.peak_kN, ms.displacement_at_peak_mm
-        pre = (d > 0) & (np.arange(len(d)) < i)
-        out = {"pre_peak": 100.0 * (sim_at(result, d[pre]) - f[pre]) / pk,
+        lv = rise_levels(ms)
+        d_meas = rise_displacements(d, f, lv)
+        d_sim = rise_displacements(result["displacement_mm"], result["load_kN"], lv)
+        out = {"pre_peak": 100.0 * (d_sim - d_meas) / d_meas,
                "peak_load": np.array([100.0 * (result["peak_load_kN"] - pk) / pk]),
                "displacement_at_peak": np.array([100.0 * (result["displacement_at_peak_mm"] - dpk) / dpk])}
         post = np.arange(len(d)) > i
@@ -489,15 +536,16 @@ class Noise:
 
 
 #: residual scales used when there are no replicates (percent): then acceptance is by BIC alone
-DEFAULT_SCALES = {"pre_peak": 3.0, "peak_load": 3.0, "displacement_at_peak": 5.0, "post_peak": 10.0}
+DEFAULT_SCALES = {"pre_peak": 5.0, "peak_load": 3.0, "displacement_at_peak": 5.0, "post_peak": 10.0}
 #: floors of the replicate scales (percent): replicates that agree better than this do not make the fit
 #: chase the runs' own resolution (a chunk of plate travel, a single bond)
-MIN_SCALE = {"pre_peak": 0.5, "peak_load": 0.5, "displacement_at_peak": 1.0, "post_peak": 1.0}
+MIN_SCALE = {"pre_peak": 1.0, "peak_load": 0.5, "displacement_at_peak": 1.0, "post_peak": 1.0}
 
 
 def itt_noise(ds):
     """Replicate scatter of ITT curves: within each condition group (≥ 2 specimens), every specimen against the
-    others' mean — peak load, displacement at peak, the load at its own pre-peak displacements, the
+    others' mean — peak load, displacement at peak, the displacement where the others first reach its own rise
+    levels (``rise_levels``), the
     displacement where the others fall to its own post-peak load fractions — scaled by sqrt((n−1)/n) to the
     scatter about a mean of n (as a *perfect* model would show it).
 
@@ -527,10 +575,11 @@ def itt_noise(ds):
                             axis=0)
             r = 100.0 * (loads - f[m]) / ms.peak_kN * c
             curve_rms.append(float(np.sqrt(np.mean(r ** 2))))
-            pre = (d > 0) & (np.arange(len(d)) < i)
-            lp = np.mean([np.interp(d[pre], o.displacement_mm, o.load_kN) for o in others], axis=0) if pre.any() \
-                else np.zeros(0)
-            comp["pre_peak"].extend((100.0 * (lp - f[pre]) / ms.peak_kN * c).tolist())
+            lv = rise_levels(ms)
+            if lv.size:
+                d_own = rise_displacements(d, f, lv)
+                d_oth = np.mean([rise_displacements(o.displacement_mm, o.load_kN, lv) for o in others], axis=0)
+                comp["pre_peak"].extend((100.0 * (d_oth - d_own) / d_own * c).tolist())
             post = np.arange(len(d)) > i
             if post.any():
                 fr = f[post] / ms.peak_kN
