@@ -175,6 +175,56 @@ def test_post_peak_displacements_closed_form():
     assert got == pytest.approx([1.375, 2.0, 3.0, 4.0])
 
 
+def test_rise_displacements_closed_form():
+    from diagnose.dem.protocol import rise_displacements
+
+    d = np.array([0.0, 1.0, 2.0, 3.0, 4.0, 5.0])
+    f = np.array([0.0, 4.0, 8.0, 5.0, 9.0, 10.0])  # a first crack at d = 2 (8 -> 5), then on to the peak
+    # first crossings, linear between points: 2 kN at 0.5 mm, 6 kN at 1.5 mm, 8.5 kN after the drop at
+    # 3.875 mm; 12 kN above the peak: the secant 5 mm × 12 / 10
+    assert rise_displacements(d, f, [2.0, 6.0, 8.5, 12.0]) == pytest.approx([0.5, 1.5, 3.875, 6.0])
+
+
+def test_pre_peak_residual_is_the_compliance_error_and_ignores_a_first_crack():
+    """A simulated curve that is the measured one stretched in displacement by s (a mortar s× softer) reads
+    pre_peak = 100 (s − 1) at every rise level, whatever a drop before the peak does to the loads at fixed
+    displacements; the same curve with a first crack moved before the peak reads 0 at every level below it."""
+    from diagnose.dem.protocol import ITT, MeasuredSpecimen, RISE_FRACTIONS
+
+    d = np.linspace(0.0, 1.0, 21)
+
+    def curve(crack_mm):  # 10 kN/mm to the 6 kN peak at 0.6 mm, 1.5 kN lost from a first crack on, then a fall
+        f = np.where(d <= 0.6 + 1e-9, 10 * d, np.maximum(6.0 - 30 * (d - 0.6), 0.0))
+        return f - np.where((d > crack_mm) & (d < 0.59), 1.5, 0.0)
+
+    f = curve(0.42)
+    ms = MeasuredSpecimen("a", d, f, {}, {}, "x", [])
+    s = 1.25
+    res = {"displacement_mm": d * s, "load_kN": f, "peak_load_kN": float(f.max()),
+           "displacement_at_peak_mm": float(d[np.argmax(f)] * s)}
+    parts = ITT().residual_parts(ms, res)
+    assert len(parts["pre_peak"]) == len(RISE_FRACTIONS)
+    assert parts["pre_peak"] == pytest.approx(100 * (s - 1), rel=1e-9)
+    # the first crack moved from 0.42 to 0.52 mm: the loads at 0.45-0.5 mm differ by 1.5 kN (25 % of the peak) …
+    f2 = curve(0.52)
+    res2 = {"displacement_mm": d, "load_kN": f2, "peak_load_kN": float(f2.max()),
+            "displacement_at_peak_mm": float(d[np.argmax(f2)])}
+    assert np.max(np.abs(f2 - f)) / f.max() > 0.2
+    # … the rise to 20/40/60 % of the 6 kN peak (1.2, 2.4, 3.6 kN: reached by 0.36 mm, before either crack) does not
+    assert ITT().residual_parts(ms, res2)["pre_peak"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_sparse_curves_have_no_pre_peak_component():
+    from diagnose.dem.protocol import ITT, MeasuredSpecimen
+
+    d = np.array([0.0, 2.0, 2.6, 3.0, 3.4])
+    f = np.array([0.0, 10.0, 8.5, 7.5, 6.5])
+    ms = MeasuredSpecimen("a", d, f, {}, {}, "x", [])
+    res = {"displacement_mm": np.linspace(0, 4, 41), "load_kN": 10 * np.sin(np.linspace(0, 4, 41) / 4 * 2.2),
+           "peak_load_kN": 10.0, "displacement_at_peak_mm": 2.86}
+    assert ITT().residual_parts(ms, res)["pre_peak"].size == 0
+
+
 def test_itt_noise_from_replicates_of_known_scatter():
     """Replicates that are one curve times factors (1 + e): the peak scatter is the factors' and the curve
     scatter (% of peak) is the factors' too; a singleton group contributes nothing."""
