@@ -346,8 +346,12 @@ def _score(prob, fit, tokens, log=None):
         info.update(J=J2, score=score, k=k, p=float(stats.chi2.sf(score, k)),
                     dbic=ne * math.log(max(1.0 - frac, 1e-12)) + k * math.log(ne), start=start, rss0=rss0, note="")
         info["pooled_p"] = info["p"]
-        cl = condition_level(prob, rows, r0, J0, cols, E.make(tok, prob.ds).kinds)
+        eff = E.make(tok, prob.ds)
+        cl = condition_level(prob, rows, r0, J0, cols, eff.kinds)
         info["cl"] = cl
+        # the signature gate's test, on the effect's gate kinds when it names others (Effect.gate_kinds)
+        info["cl_gate"] = (condition_level(prob, rows, r0, J0, cols, eff.gate_kinds)
+                           if eff.gate_kinds is not None and tuple(eff.gate_kinds) != tuple(eff.kinds) else cl)
         if cl is not None:  # the test on the kinds the signature names replaces the pooled score's p
             info["p"] = cl["p"]
     return out
@@ -472,8 +476,8 @@ def refit_condition_level(prob, rows, cl, r_new, dk):
     rss_cur = _gn_rss(cl["_X"][:, :cl["_k0"]] * w[:, None], cl["_a"] * w)
     F = max(rss_cur - rss_new, 0.0) / max(dk, 1)
     n = a_new.size
-    return {"F": float(F), "df": [int(dk), cl["df"][1]], "p": float(stats.f.sf(F, dk, cl["df"][1])),
-            "rss_cur": float(rss_cur), "rss_new": rss_new,
+    return {"kinds": list(cl["kinds"]), "F": float(F), "df": [int(dk), cl["df"][1]],
+            "p": float(stats.f.sf(F, dk, cl["df"][1])), "rss_cur": float(rss_cur), "rss_new": rss_new,
             "delta_bic": float(n * math.log(max(rss_new, 1e-300) / max(rss_cur, 1e-300)) + dk * math.log(n)),
             "scatter_pct": {q: float(prob.scales[q] / w[i * cl["n_specimens"]]) for i, q in enumerate(cl["kinds"])}}
 
@@ -660,8 +664,8 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             F = (d_rss / dk) / max(f2.rss / dof, 1e-300)
             cinfo["F"] = F
             cinfo["F_p"] = float(stats.f.sf(F, dk, dof))
-            if info["cl"] is not None:  # reported, and it tells apart candidates that both pass
-                cinfo["condition_level_refit"] = refit_condition_level(prob, rows, info["cl"], f2.point.r, dk)
+            if info.get("cl_gate") is not None:  # reported, and it tells apart candidates that both pass
+                cinfo["condition_level_refit"] = refit_condition_level(prob, rows, info["cl_gate"], f2.point.r, dk)
             cand[t].update(cinfo)
             refits.append((t, f2, cinfo))
         # a post-peak effect is tested by its twin profile where the fit is above the runs' resolution
@@ -677,7 +681,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
         for t, _, ci in off:
             cl = ci["condition_level_refit"]
             cand[t]["rejected"] = ci["rejected"] = (
-                f"its refit does not explain its signature ({', '.join(sc[t]['cl']['kinds'])}) across the "
+                f"its refit does not explain its signature ({', '.join(cl['kinds'])}) across the "
                 f"conditions: condition-level F = {cl['F']:.3g}, p = {cl['p']:.2g} ≥ {SIGNATURE_ALPHA:g} "
                 f"(residual {cl['rss_cur']:.3g} -> {cl['rss_new']:.3g})")
         gated = refits
@@ -701,7 +705,8 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
         tied = [by[dec.chosen]] + [by[t] for t in dec.tie]
         discr = None
         clr = [x for x in tied if "condition_level_refit" in x[2]]
-        if len(clr) > 1 and len(clr) == len(tied):
+        if (len(clr) > 1 and len(clr) == len(tied)
+                and len({tuple(x[2]["condition_level_refit"]["kinds"]) for x in clr}) == 1):
             # effects tested on their signature's kinds are told apart there: the one whose refit leaves the
             # smaller condition-level residual on those kinds (e.g. interface:rap leaves a 0 % RAP condition
             # untouched, strength:COL moves every condition along exp(c·x)); the pooled BIC cannot, as both
@@ -710,7 +715,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             tied = clr
             a, b = clr[0], clr[1]
             discr = (f"{a[0]} chosen over {b[0]}: on the residual kinds their signatures name "
-                     f"({', '.join(sc[a[0]]['cl']['kinds'])}) its refit leaves a condition-level residual of "
+                     f"({', '.join(a[2]['condition_level_refit']['kinds'])}) its refit leaves a condition-level residual of "
                      f"{a[2]['condition_level_refit']['rss_new']:.3g} against {b[2]['condition_level_refit']['rss_new']:.3g} "
                      f"(units of the replicate scatter; the current model leaves {a[2]['condition_level_refit']['rss_cur']:.3g})")
             if a[0] != dec.chosen:  # the gate of the one told apart

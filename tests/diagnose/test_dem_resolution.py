@@ -1,6 +1,8 @@
 """diagnose.dem.ladder.resolution (no DEM runs): the fit's residual RMS per component over the runs' jitter,
 in closed form on hand-made curves whose "simulated" curves are the measured ones with every load × (1 + δ_s):
-then the peak-load residual is 100 δ_s %, the pre-peak one 100 δ_s f/f_peak %, and the displacements at peak
+then the peak-load residual is 100 δ_s %, the pre-peak one (the rise read horizontally on a linear rise: each
+level reached at 1/(1 + δ_s) of its measured displacement) −100 δ_s / (1 + δ_s) % at each of the rise levels,
+and the displacements at peak
 and post peak are the measured ones (a scaled curve falls to its own fractions at the same displacements)."""
 from __future__ import annotations
 
@@ -40,7 +42,9 @@ def test_ratio_is_the_rms_over_the_jitter():
     prob.noise.jitter = dict(jit)
     ratio, ok = resolution(prob, _results(prob, delta))
     assert ratio["peak_load"] == pytest.approx(100 * np.sqrt(np.mean(delta ** 2)) / 2.5)
-    pre = np.concatenate([100 * d * ms.load_kN[1:ms.peak_index] / ms.peak_kN for ms, d in zip(prob.ds.specimens, delta)])
+    from diagnose.dem.protocol import RISE_FRACTIONS
+
+    pre = np.concatenate([np.full(len(RISE_FRACTIONS), -100 * d / (1 + d)) for d in delta])
     assert ratio["pre_peak"] == pytest.approx(np.sqrt(np.mean(pre ** 2)) / 2.0)
     assert ratio["displacement_at_peak"] == pytest.approx(0.0, abs=1e-9)
     assert ratio["post_peak"] == pytest.approx(0.0, abs=1e-9)

@@ -59,6 +59,10 @@ class Effect:
     #: the residual components (the test's ``components``) its signature names: the ladder tests a candidate
     #: on these at the condition level; () = all components pooled
     kinds = ()
+    #: the kinds on which a refit must confirm its gain at the condition level (the ladder's signature gate);
+    #: None = ``kinds``. An effect that acts alike at every condition (friction, softening) raises the peak the
+    #: base's strength had absorbed, so its refit's gain lies across the components, not in the one it names
+    gate_kinds = None
     #: the refit's start scan, in multiples of each parameter's difference step from its null; None = the
     #: ladder's ``SCAN_STEPS`` (a per-effect setting: an interface is scanned on both sides)
     scan_steps = None

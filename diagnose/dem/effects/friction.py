@@ -22,6 +22,9 @@ class Friction(Effect):
     meaning = "the friction of broken bonds and new contacts (every class) × a factor"
     signature = "post-peak load too high or too low at the right peak"
     kinds = ("post_peak",)  # the residual components the signature names
+    #: its refit confirms its gain on every component at the condition level (it acts alike at every condition
+    #: and frees the strength the base had bent to absorb it: measured on the planted sets, docs/diagnose_dem.md)
+    gate_kinds = ("pre_peak", "peak_load", "displacement_at_peak", "post_peak")
     #: tested by the twin profile (diagnose.dem.twins) at these multiples of its difference step from the null:
     #: its one-run difference column is the post-peak jitter over the step, and the base's run is the luckiest of
     #: its fit's (docs/diagnose_dem.md "Post-peak effects")

@@ -25,6 +25,9 @@ class Softening(Effect):
                "(bilinear cohesive law; ratio 1 = the brittle bond)")
     signature = "post-peak displacements too short at the right peak: the curve drops where the lab's declines"
     kinds = ("post_peak",)  # the residual components the signature names
+    #: its refit confirms its gain on every component at the condition level (it acts alike at every condition
+    #: and frees the strength the base had bent to absorb it: measured on the planted sets, docs/diagnose_dem.md)
+    gate_kinds = ("pre_peak", "peak_load", "displacement_at_peak", "post_peak")
     #: tested by the twin profile (diagnose.dem.twins) at these multiples of its difference step from the null:
     #: its one-run difference column is the post-peak jitter over the step, and the base's run is the luckiest of
     #: its fit's (docs/diagnose_dem.md "Post-peak effects")
