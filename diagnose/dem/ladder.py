@@ -481,6 +481,22 @@ def refit_condition_level(prob, rows, cl, r_new, dk):
             "delta_bic": float(n * math.log(max(rss_new, 1e-300) / max(rss_cur, 1e-300)) + dk * math.log(n)),
             "scatter_pct": {q: float(prob.scales[q] / w[i * cl["n_specimens"]]) for i, q in enumerate(cl["kinds"])}}
 
+def condition_level_start(info, lo, hi):
+    """The refit's start that the condition-level test points to: θ + the weighted least-squares step of the
+    test's linearisation (the kind-level residual on the current model's columns and the effect's), clipped to
+    the bounds; None without a condition-level test or when it leaves the effect at its null."""
+    cl = info.get("cl")
+    if cl is None or "_X" not in cl:
+        return None
+    w = cl["w"]
+    step = np.linalg.lstsq(cl["_X"] * w[:, None], -cl["_a"] * w, rcond=None)[0]
+    th = np.clip(info["theta"] + step, lo, hi)
+    k0 = cl["_k0"]
+    if not np.all(np.isfinite(th)) or np.allclose(th[k0:], info["theta"][k0:]):
+        return None
+    return th
+
+
 def profile_scan(prob, model, thetas, desc="scan", n_match=PROFILE_MATCH):
     """The candidate's scan points, each with the base factors re-matched: ([Point] as scanned, [Point]
     profiled). An effect that moves the mean peak load or the pre-peak slope (a weaker interface lowers every RAP
@@ -523,6 +539,16 @@ def profile_scan(prob, model, thetas, desc="scan", n_match=PROFILE_MATCH):
             if q.rss < best[i].rss:
                 best[i] = q
     return pts, best
+
+
+def condition_level_accepts(ci):
+    """A refit passes the condition-level route of the acceptance (``run_ladder``): its condition-level test on
+    its own runs passes the pooled gates' levels (BIC below −BIC_MARGIN, F p < F_ALPHA) and its pooled BIC falls."""
+    from ..ranking import BIC_MARGIN
+
+    cl = ci.get("condition_level_refit")
+    return (cl is not None and cl["delta_bic"] < -BIC_MARGIN and cl["p"] < F_ALPHA
+            and ci.get("delta_bic") is not None and ci["delta_bic"] < 0)
 
 
 def _with_twins(prob, fit, sc, at_res, cand, refits, log=None):
@@ -640,6 +666,13 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                 if np.array_equal(th[fit.k:], info["theta"][fit.k:]) or any(np.array_equal(th, x) for x in scan):
                     continue  # a step clipped onto the null (a bound there) or onto another scan point
                 scan.append(th)
+            # … and the point the condition-level test's own regression asks for (the Gauss–Newton step on the
+            # condition means of the signature's kinds, base factors included): where a multi-parameter effect's
+            # direction is not the diagonal its difference steps scan (mortar:COL planted with its stiffness
+            # trend × 3 and its strength trend × 1.5: the diagonal's best point was 0.013 against 0.027 planted)
+            th_cl = condition_level_start(info, lo, hi)
+            if th_cl is not None and not any(np.array_equal(th_cl, x) for x in scan):
+                scan.append(th_cl)
             held, prof = profile_scan(prob, m2, scan, desc=f"refit +{t}")
             cand[t]["scan"] = [{"factors": m2.public(a.theta), "rss": (a.rss if a.ok else None),
                                 "profiled": m2.public(b.theta), "profiled_rss": (b.rss if b.ok else None)}
@@ -730,6 +763,23 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             ok = False
             why = (f"BIC falls ({gate:+.1f}) but the F test of its residual drop against the residual that "
                    f"remains gives p = {chosen[2]['F_p']:.2g} ≥ {F_ALPHA:g}")
+        if not ok:
+            # the condition-level route: a condition effect whose evidence lies in one residual kind (mortar:COL
+            # in the rise) moves the pooled RSS by that kind's share only — every kind is scaled by the base's
+            # own residual (ladder_weights), so no single kind can carry the pooled gates however clear it is.
+            # Such a refit is accepted on its condition-level test at the pooled gates' levels (BIC margin,
+            # F_ALPHA) on its own runs, if it also lowers the pooled BIC; the Wald z below still applies
+            alt = [x for x in refits if condition_level_accepts(x[2])]
+            if alt:
+                alt.sort(key=lambda x: x[2]["condition_level_refit"]["delta_bic"])
+                chosen, tied, discr = alt[0], [alt[0]], None
+                cl = chosen[2]["condition_level_refit"]
+                gate = cl["delta_bic"]
+                ok, why = True, None
+                chosen[2]["accepted_on"] = cand[chosen[0]]["accepted_on"] = (
+                    f"the condition level: its refit lowers the condition-level residual on "
+                    f"{', '.join(cl['kinds'])} {cl['rss_cur']:.3g} -> {cl['rss_new']:.3g} (BIC {cl['delta_bic']:+.1f}, "
+                    f"F p = {cl['p']:.2g}); pooled BIC {chosen[2]['delta_bic']:+.1f}")
         if ok:
             # the chosen refit's finite-difference Jacobian: its standard errors, and the next step's scores
             f2 = refresh_jacobian(prob, chosen[1], desc=f"+{chosen[0]}: Jacobian")
