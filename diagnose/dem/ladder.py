@@ -503,16 +503,18 @@ def refit_condition_level(prob, rows, cl, r_new, dk):
             "scatter_pct": {q: float(prob.scales[q] / w[i * cl["n_specimens"]]) for i, q in enumerate(cl["kinds"])}}
 
 def condition_level_start(info, lo, hi):
-    """The refit's start that the condition-level test points to: θ + the weighted least-squares step of the
-    test's linearisation (the kind-level residual on the current model's columns and the effect's), clipped to
-    the bounds; None without a condition-level test or when it leaves the effect at its null."""
+    """The refit's start that the condition-level test points to: the effect's part of the weighted
+    least-squares step of the test's linearisation (the kind-level residual on the current model's columns and
+    the effect's), the base factors held (``profile_scan`` re-matches them), clipped to the bounds; None without
+    a condition-level test or when it leaves the effect at its null."""
     cl = info.get("cl")
     if cl is None or "_X" not in cl:
         return None
     w = cl["w"]
     step = np.linalg.lstsq(cl["_X"] * w[:, None], -cl["_a"] * w, rcond=None)[0]
-    th = np.clip(info["theta"] + step, lo, hi)
     k0 = cl["_k0"]
+    step[:k0] = 0.0  # the base factors stay: profile_scan re-matches them at the point
+    th = np.clip(info["theta"] + step, lo, hi)
     if not np.all(np.isfinite(th)) or np.allclose(th[k0:], info["theta"][k0:]):
         return None
     return th
@@ -564,11 +566,13 @@ def profile_scan(prob, model, thetas, desc="scan", n_match=PROFILE_MATCH):
 
 def condition_level_accepts(ci):
     """A refit passes the condition-level route of the acceptance (``run_ladder``): its condition-level test on
-    its own runs passes the pooled gates' levels (BIC below −BIC_MARGIN, F p < F_ALPHA) and its pooled BIC falls."""
+    its own runs passes the pooled gates' levels (BIC below −BIC_MARGIN, F p < F_ALPHA) and its pooled BIC falls.
+    (The ladder offers the route only to refits tested on their signature's own kinds: an effect gated on every
+    kind, ``Effect.gate_kinds``, has its evidence pooled already.)"""
     from ..ranking import BIC_MARGIN
 
     cl = ci.get("condition_level_refit")
-    return (cl is not None and cl["delta_bic"] < -BIC_MARGIN and cl["p"] < F_ALPHA
+    return (cl is not None and cl.get("delta_bic", math.inf) < -BIC_MARGIN and cl["p"] < F_ALPHA
             and ci.get("delta_bic") is not None and ci["delta_bic"] < 0)
 
 
@@ -790,7 +794,8 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             # own residual (ladder_weights), so no single kind can carry the pooled gates however clear it is.
             # Such a refit is accepted on its condition-level test at the pooled gates' levels (BIC margin,
             # F_ALPHA) on its own runs, if it also lowers the pooled BIC; the Wald z below still applies
-            alt = [x for x in refits if condition_level_accepts(x[2])]
+            alt = [x for x in refits if condition_level_accepts(x[2]) and sc[x[0]]["cl"] is not None
+                   and x[2]["condition_level_refit"]["kinds"] == sc[x[0]]["cl"]["kinds"]]
             if alt:
                 alt.sort(key=lambda x: x[2]["condition_level_refit"]["delta_bic"])
                 chosen, tied, discr = alt[0], [alt[0]], None
@@ -814,7 +819,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             cand[chosen[0]].update(wald_z=chosen[2]["wald_z"], stderr=chosen[2]["stderr"])
             if not z >= WALD_Z:
                 ok = False
-                why = (f"BIC falls ({gate:+.1f}) but its parameters stay within {WALD_Z:g} "
+                why = (f"{'condition-level ' if chosen[2].get('accepted_on') else ''}BIC falls ({gate:+.1f}) but its parameters stay within {WALD_Z:g} "
                        f"standard errors of their null values (largest |z| = {z:.2g}): the gain is the runs' "
                        "jitter, not the effect")
         step.wall_s += time.perf_counter() - t0

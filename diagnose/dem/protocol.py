@@ -378,7 +378,7 @@ def post_peak_displacements(d_mm, f_kN, fractions):
 
 
 #: the pre-peak rise is read horizontally at these fractions of the measured peak load (see ``rise_levels``)
-RISE_FRACTIONS = (0.2, 0.4, 0.6)
+RISE_FRACTIONS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7)
 #: … when the measured curve has at least this many points between its origin and its peak (a dense curve); a
 #: sparse curve (origin, peak, post-peak points) has no pre-peak component
 RISE_MIN_POINTS = 3
@@ -388,10 +388,14 @@ def rise_levels(ms):
     """The load levels (kN) at which a measured curve's rise is read: ``RISE_FRACTIONS`` × its peak, or none
     when the curve has fewer than ``RISE_MIN_POINTS`` points before its peak."""
     i = ms.peak_index
-    n_pre = int(np.count_nonzero((ms.displacement_mm > 0) & (np.arange(len(ms.displacement_mm)) < i)))
+    d, f = ms.displacement_mm, ms.load_kN
+    n_pre = int(np.count_nonzero((d > 0) & (np.arange(len(d)) < i)))
     if n_pre < RISE_MIN_POINTS:
         return np.zeros(0)
-    return ms.peak_kN * np.asarray(RISE_FRACTIONS, float)
+    lv = ms.peak_kN * np.asarray(RISE_FRACTIONS, float)
+    # a level the curve already holds at zero displacement (a seating load in the file) has no crossing to read
+    f0 = float(np.max(f[d <= 0])) if np.any(d <= 0) else 0.0
+    return lv[lv > f0]
 
 
 def rise_displacements(d_mm, f_kN, levels_kN):
@@ -402,12 +406,16 @@ def rise_displacements(d_mm, f_kN, levels_kN):
     parameters, and larger than any displacement the curve reaches."""
     d = np.asarray(d_mm, float)
     f = np.asarray(f_kN, float)
-    i = int(np.argmax(f))
-    pk = f[i]
+    f = np.where(np.isfinite(f), f, -np.inf)
     out = np.empty(len(levels_kN))
+    i = int(np.argmax(f)) if f.size else 0
+    pk = f[i] if f.size else 0.0
+    if not pk > 0 or not np.all(np.isfinite(d)):  # a run that never loads: finite, past any travel it made
+        out[:] = 10.0 * max(float(np.nanmax(np.abs(d))) if d.size else 0.0, 1e-9)
+        return out
     for k, lvl in enumerate(np.asarray(levels_kN, float)):
-        if lvl > pk or pk <= 0:
-            out[k] = d[i] * lvl / pk if pk > 0 else np.inf
+        if lvl > pk:
+            out[k] = d[i] * lvl / pk
             continue
         j = int(np.flatnonzero(f[: i + 1] >= lvl)[0])
         if j == 0:

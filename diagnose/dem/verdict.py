@@ -94,6 +94,8 @@ def verdict(d):
                       and x["condition_level"]["kinds"] == (cl or {}).get("kinds")]
             parts.append(f"Step {i + 1}: {tok} — {text} ({', '.join(f'{k} = {v:.3g}' for k, v in pub.items())}); "
                          f"the error falls to {_err(st.error)} (BIC {st.bic - d.steps[i].bic:+.0f}{ft}){t}.")
+            if c.get("accepted_on"):
+                parts.append(f"It was accepted on {c['accepted_on']}.")
             if d.steps[i].discrimination:
                 parts.append(d.steps[i].discrimination + ".")
             elif rivals:

@@ -197,7 +197,7 @@ def test_pre_peak_residual_is_the_compliance_error_and_ignores_a_first_crack():
         f = np.where(d <= 0.6 + 1e-9, 10 * d, np.maximum(6.0 - 30 * (d - 0.6), 0.0))
         return f - np.where((d > crack_mm) & (d < 0.59), 1.5, 0.0)
 
-    f = curve(0.42)
+    f = curve(0.47)
     ms = MeasuredSpecimen("a", d, f, {}, {}, "x", [])
     s = 1.25
     res = {"displacement_mm": d * s, "load_kN": f, "peak_load_kN": float(f.max()),
@@ -205,12 +205,12 @@ def test_pre_peak_residual_is_the_compliance_error_and_ignores_a_first_crack():
     parts = ITT().residual_parts(ms, res)
     assert len(parts["pre_peak"]) == len(RISE_FRACTIONS)
     assert parts["pre_peak"] == pytest.approx(100 * (s - 1), rel=1e-9)
-    # the first crack moved from 0.42 to 0.52 mm: the loads at 0.45-0.5 mm differ by 1.5 kN (25 % of the peak) …
+    # the first crack moved from 0.47 to 0.52 mm: the loads at 0.5 mm differ by 1.5 kN (25 % of the peak) …
     f2 = curve(0.52)
     res2 = {"displacement_mm": d, "load_kN": f2, "peak_load_kN": float(f2.max()),
             "displacement_at_peak_mm": float(d[np.argmax(f2)])}
     assert np.max(np.abs(f2 - f)) / f.max() > 0.2
-    # … the rise to 20/40/60 % of the 6 kN peak (1.2, 2.4, 3.6 kN: reached by 0.36 mm, before either crack) does not
+    # … the rise to 20 … 70 % of the 6 kN peak (1.2 … 4.2 kN: reached by 0.42 mm, before either crack) does not
     assert ITT().residual_parts(ms, res2)["pre_peak"] == pytest.approx(0.0, abs=1e-9)
 
 

@@ -63,3 +63,54 @@ def test_at_the_jitter_is_at_resolution_and_no_probe_decides_nothing():
     assert ratio["peak_load"] == pytest.approx(1.0) and ok
     prob.noise.jitter = {}
     assert resolution(prob, _results(prob, delta)) == ({}, True)
+
+
+def test_condition_level_start_is_the_effects_part_of_the_weighted_gauss_newton_step():
+    """With the kind-level residual a = −X δ exactly, the start is θ with the effect's part of δ added (the base
+    factors held: the profile re-matches them); an effect left at its null gives None; bounds clip."""
+    from diagnose.dem.ladder import condition_level_start
+
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(12, 4))  # 2 base columns, 2 effect columns
+    delta = np.array([0.1, -0.2, 0.03, -0.05])
+    w = rng.uniform(0.5, 2.0, 12)
+    info = {"theta": np.array([0.2, 0.3, 0.0, 0.0]),
+            "cl": {"_X": X, "_a": -X @ delta, "w": w, "_k0": 2}}
+    lo, hi = np.full(4, -1.0), np.full(4, 1.0)
+    th = condition_level_start(info, lo, hi)
+    assert th == pytest.approx([0.2, 0.3, 0.03, -0.05], abs=1e-12)
+    info["cl"]["_a"] = -X @ np.array([0.1, -0.2, 0.0, 0.0])
+    assert condition_level_start(info, lo, hi) is None
+    info["cl"]["_a"] = -X @ np.array([0.0, 0.0, 3.0, 0.0])
+    assert condition_level_start(info, lo, hi)[2] == pytest.approx(1.0)
+    assert condition_level_start({"cl": None, "theta": info["theta"]}, lo, hi) is None
+
+
+def test_condition_level_route_needs_both_levels_and_a_pooled_fall():
+    from diagnose.dem.ladder import condition_level_accepts
+    from diagnose.ranking import BIC_MARGIN, F_ALPHA
+
+    ok = {"delta_bic": -1.0, "condition_level_refit": {"delta_bic": -BIC_MARGIN - 1, "p": F_ALPHA / 10}}
+    assert condition_level_accepts(ok)
+    assert not condition_level_accepts({**ok, "delta_bic": 0.5})  # the pooled fit must improve too
+    assert not condition_level_accepts({**ok, "condition_level_refit": {"delta_bic": -BIC_MARGIN + 1, "p": 1e-9}})
+    assert not condition_level_accepts({**ok, "condition_level_refit": {"delta_bic": -50.0, "p": F_ALPHA * 2}})
+    assert not condition_level_accepts({**ok, "condition_level_refit": {"p": 1e-9}})  # a twin test: no BIC of its own
+    assert not condition_level_accepts({"delta_bic": -1.0})
+
+
+def test_rise_reading_of_a_curve_with_a_seating_load_and_of_a_run_that_never_loads():
+    from diagnose.dem.protocol import ITT, MeasuredSpecimen, rise_levels, rise_displacements
+
+    d = np.linspace(0.0, 1.0, 11)
+    f = np.array([2.5, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 8.0, 6.0])  # 2.5 kN at d = 0 (seating)
+    ms = MeasuredSpecimen("a", d, f, {}, {}, "x", [])
+    lv = rise_levels(ms)
+    assert lv.min() > 2.5 and len(lv) > 0  # 20 % of the 10 kN peak is held at d = 0: no crossing to read
+    parts = ITT().residual_parts(ms, {"displacement_mm": d, "load_kN": f, "peak_load_kN": 10.0,
+                                      "displacement_at_peak_mm": 0.8})
+    assert np.all(np.isfinite(parts["pre_peak"])) and parts["pre_peak"] == pytest.approx(0.0, abs=1e-12)
+    never = rise_displacements(d, np.zeros_like(d), lv)
+    assert np.all(np.isfinite(never)) and np.all(never >= 10 * d[-1])
+    nan = rise_displacements(d, np.full_like(d, np.nan), lv)
+    assert np.all(np.isfinite(nan))
