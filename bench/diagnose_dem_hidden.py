@@ -4,7 +4,7 @@ Each set is what an outside check would hand the diagnosis: ITT curves made by t
 sections (dem2d.fixture lattice discs, 22 mm of 0.5 mm disks, ~380 disks; the test sets' geometry, other seeds),
 with ONE effect of the library planted (or none), base factors off the START (sheng2020) by 20-40 %,
 replicate specimens per condition and a few per cent of specimen-to-specimen load scatter. Each set is diagnosed
-through the library as the CLI does (``diagnose_dem`` with its defaults: refit_top 2, max_steps 3, the run cache
+through the library as the CLI does (``diagnose_dem`` with its defaults: refit_top 3, max_steps 3, the run cache
 in ``--out``), and the answer is held against the planted effect:
 
 * ``ok``: ``missing`` is exactly the planted effect ([] on a null set);

@@ -12,7 +12,7 @@ def run_dem(args):
     from . import effects as E
     from .cli_calibrate import inputs_json, make_runner, read_dataset
     from .fitting import load_start
-    from .ladder import diagnose_dem
+    from .ladder import REFIT_TOP, diagnose_dem
 
     from .protocol import get_test
 
@@ -20,10 +20,10 @@ def run_dem(args):
     if args.model:
         raise InputError(f"--model names a rheology model; the DEM's base is {'+'.join(test.base)} with --dem {args.dem}",
                          field="--model", fix="leave --model out with --dem")
-    args.refit_top = 2 if args.refit_top is None else args.refit_top
+    args.refit_top = REFIT_TOP if args.refit_top is None else args.refit_top
     args.max_steps = 3 if args.max_steps is None else args.max_steps
     if args.refit_top < 1:
-        raise InputError("must be at least 1", field="--refit-top", fix="use --refit-top 2")
+        raise InputError("must be at least 1", field="--refit-top", fix=f"use --refit-top {REFIT_TOP}")
     if args.max_steps < 0:
         raise InputError("must be 0 or more", field="--max-steps", fix="use --max-steps 3")
     exclude = tuple(x.strip() for x in args.exclude.split(",") if x.strip())

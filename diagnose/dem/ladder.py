@@ -45,6 +45,11 @@ from .protocol import get_test
 from .runner import Runner
 from .twins import twin_refits
 
+#: candidates refitted per step: an interface effect and a condition trend on the same residual kind are only told
+#: apart when both are refitted (measured: the tests' planted interface:rap set scored mortar:rap_pct 0.034,
+#: strength:rap_pct 0.053, interface:rap 0.068; with 2 refits strength:rap_pct was named, with 3 interface:rap,
+#: 0.397 for 0.4, BIC −57)
+REFIT_TOP = 3
 #: the error is "at the replicate scatter" when both contract measures are within this factor of it
 SCATTER_FACTOR = replicates.AT_SCATTER
 #: an accepted effect moves at least one of its parameters this many standard errors from its null
@@ -134,12 +139,24 @@ class DemDiagnosis:
     final_error = _RheologyDiagnosis.final_error
 
     def final_params(self):
+        """The final model's resolved parameter set at the dataset's mean conditions; a model with an effect that
+        needs the bond geometry (``softening``) is resolved on the first measured specimen's bond radii, as
+        ``calibrate`` does (the provenance says so)."""
+        from .fitting import bond_info
+
         f = self.steps[-1].fit
-        p = dict(f.model.resolved(self.problem.start, f.theta, {}))
+        pr = self.problem
+        cond, on_first = {}, getattr(f.model, "needs_bond", False)
+        if on_first:
+            ms0 = pr.ds.specimens[0]
+            cond = {**ms0.conditions, "_bond": bond_info(ms0, pr.start, pr.settings[0])}
+        p = dict(f.model.resolved(pr.start, f.theta, cond))
         p["name"] = f"diagnosed:{f.model.string}"
         p["provenance"] = (f"asphalt-dem diagnose --dem {self.test}: {f.model.string} fitted to "
                            f"{len(self.dataset.specimens)} measured specimens ({self.dataset.where}); condition "
-                           "effects at the dataset's mean conditions")
+                           "effects at the dataset's mean conditions"
+                           + (f"; fracture energies resolved on the bond radii of specimen {pr.ds.specimens[0].specimen}"
+                              if on_first else ""))
         return p
 
     def to_json(self):
@@ -605,7 +622,7 @@ def _gn_rss(J, r):
     return float(e @ e)
 
 
-def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter=MAX_ITER, log=None):
+def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), max_iter=MAX_ITER, log=None):
     steps = []
     fit = base_fit
     t0 = time.perf_counter()
@@ -843,7 +860,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
 
 
 def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, dataset=None, specimens=None,
-                 runner=None, cache=None, scheduler=None, progress=True, exclude=(), refit_top=2, max_steps=3,
+                 runner=None, cache=None, scheduler=None, progress=True, exclude=(), refit_top=REFIT_TOP, max_steps=3,
                  max_iter=MAX_ITER, log=None, test="itt", itt_options=None):
     """Calibrate the base (``stiffness``, ``strength``) and climb the ladder; a :class:`DemDiagnosis`.
 

@@ -308,6 +308,28 @@ def test_softening_effect_null_is_the_snap_back_minimum(items, start):
         IttRun(spec, p, rate_mm_min=50.0, threads=1)  # builds the class table: refuses G below the minimum
 
 
+def test_diagnosis_that_names_softening_writes_its_final_params(items, start):
+    """A diagnosis whose final model holds softening resolves its final parameter set on the first specimen's bond
+    radii (as calibrate does) instead of failing in to_json for want of them (measured: the planted softening set
+    of bench/diagnose_dem_hidden.py named softening, then raised in final_params)."""
+    from types import SimpleNamespace
+
+    from diagnose.dem.fitting import Model, Problem
+    from diagnose.dem.ladder import DemDiagnosis
+    from diagnose.dem.protocol import Dataset, MeasuredSpecimen, specimen_hash
+
+    sid, spec, cd = items[-1]
+    ms = MeasuredSpecimen(sid, np.array([0, 1.0]), np.array([0, 1.0]), cd,
+                          {"diameter_mm": 22.0, "thickness_mm": 50.0, "rate_mm_min": 50.0}, "x", [2, 3], spec, "",
+                          specimen_hash(spec))
+    prob = Problem(Dataset("itt", [ms], ["rap_pct"]), start, runner=None)
+    m = Model(["stiffness", "strength", "softening"], prob.ds)
+    fit = SimpleNamespace(model=m, theta=np.array([0.0, 0.0, math.log(4.0)]))
+    p = DemDiagnosis(prob, [SimpleNamespace(fit=fit)]).final_params()
+    assert p["classes"]["mortar"]["softening"] == "bilinear" and p["classes"]["mortar"]["fracture_energy_J_m2"] > 0
+    assert sid in p["provenance"]
+
+
 def test_condition_level_test_is_the_one_way_anova_of_the_named_kind():
     """Six specimens in three conditions, one residual kind named: with the current model's column a constant
     and the effect's column the condition value, F is the lack-of-fit reduction of the condition trend over the
