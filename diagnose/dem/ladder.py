@@ -45,6 +45,11 @@ from .protocol import get_test
 from .runner import Runner
 from .twins import twin_refits
 
+#: candidates refitted per step: an interface effect and a condition trend on the same residual kind are only told
+#: apart when both are refitted (measured: the tests' planted interface:rap set scored mortar:rap_pct 0.034,
+#: strength:rap_pct 0.053, interface:rap 0.068; with 2 refits strength:rap_pct was named, with 3 interface:rap,
+#: 0.397 for 0.4, BIC −57)
+REFIT_TOP = 3
 #: the error is "at the replicate scatter" when both contract measures are within this factor of it
 SCATTER_FACTOR = replicates.AT_SCATTER
 #: an accepted effect moves at least one of its parameters this many standard errors from its null
@@ -134,12 +139,24 @@ class DemDiagnosis:
     final_error = _RheologyDiagnosis.final_error
 
     def final_params(self):
+        """The final model's resolved parameter set at the dataset's mean conditions; a model with an effect that
+        needs the bond geometry (``softening``) is resolved on the first measured specimen's bond radii, as
+        ``calibrate`` does (the provenance says so)."""
+        from .fitting import bond_info
+
         f = self.steps[-1].fit
-        p = dict(f.model.resolved(self.problem.start, f.theta, {}))
+        pr = self.problem
+        cond, on_first = {}, getattr(f.model, "needs_bond", False)
+        if on_first:
+            ms0 = pr.ds.specimens[0]
+            cond = {**ms0.conditions, "_bond": bond_info(ms0, pr.start, pr.settings[0])}
+        p = dict(f.model.resolved(pr.start, f.theta, cond))
         p["name"] = f"diagnosed:{f.model.string}"
         p["provenance"] = (f"asphalt-dem diagnose --dem {self.test}: {f.model.string} fitted to "
                            f"{len(self.dataset.specimens)} measured specimens ({self.dataset.where}); condition "
-                           "effects at the dataset's mean conditions")
+                           "effects at the dataset's mean conditions"
+                           + (f"; fracture energies resolved on the bond radii of specimen {pr.ds.specimens[0].specimen}"
+                              if on_first else ""))
         return p
 
     def to_json(self):
@@ -367,8 +384,12 @@ def _score(prob, fit, tokens, log=None):
         info.update(J=J2, score=score, k=k, p=float(stats.chi2.sf(score, k)),
                     dbic=ne * math.log(max(1.0 - frac, 1e-12)) + k * math.log(ne), start=start, rss0=rss0, note="")
         info["pooled_p"] = info["p"]
-        cl = condition_level(prob, rows, r0, J0, cols, E.make(tok, prob.ds).kinds)
+        eff = E.make(tok, prob.ds)
+        cl = condition_level(prob, rows, r0, J0, cols, eff.kinds)
         info["cl"] = cl
+        # the signature gate's test, on the effect's gate kinds when it names others (Effect.gate_kinds)
+        info["cl_gate"] = (condition_level(prob, rows, r0, J0, cols, eff.gate_kinds)
+                           if eff.gate_kinds is not None and tuple(eff.gate_kinds) != tuple(eff.kinds) else cl)
         if cl is not None:  # the test on the kinds the signature names replaces the pooled score's p
             info["p"] = cl["p"]
     return out
@@ -493,10 +514,28 @@ def refit_condition_level(prob, rows, cl, r_new, dk):
     rss_cur = _gn_rss(cl["_X"][:, :cl["_k0"]] * w[:, None], cl["_a"] * w)
     F = max(rss_cur - rss_new, 0.0) / max(dk, 1)
     n = a_new.size
-    return {"F": float(F), "df": [int(dk), cl["df"][1]], "p": float(stats.f.sf(F, dk, cl["df"][1])),
-            "rss_cur": float(rss_cur), "rss_new": rss_new,
+    return {"kinds": list(cl["kinds"]), "F": float(F), "df": [int(dk), cl["df"][1]],
+            "p": float(stats.f.sf(F, dk, cl["df"][1])), "rss_cur": float(rss_cur), "rss_new": rss_new,
             "delta_bic": float(n * math.log(max(rss_new, 1e-300) / max(rss_cur, 1e-300)) + dk * math.log(n)),
             "scatter_pct": {q: float(prob.scales[q] / w[i * cl["n_specimens"]]) for i, q in enumerate(cl["kinds"])}}
+
+def condition_level_start(info, lo, hi):
+    """The refit's start that the condition-level test points to: the effect's part of the weighted
+    least-squares step of the test's linearisation (the kind-level residual on the current model's columns and
+    the effect's), the base factors held (``profile_scan`` re-matches them), clipped to the bounds; None without
+    a condition-level test or when it leaves the effect at its null."""
+    cl = info.get("cl")
+    if cl is None or "_X" not in cl:
+        return None
+    w = cl["w"]
+    step = np.linalg.lstsq(cl["_X"] * w[:, None], -cl["_a"] * w, rcond=None)[0]
+    k0 = cl["_k0"]
+    step[:k0] = 0.0  # the base factors stay: profile_scan re-matches them at the point
+    th = np.clip(info["theta"] + step, lo, hi)
+    if not np.all(np.isfinite(th)) or np.allclose(th[k0:], info["theta"][k0:]):
+        return None
+    return th
+
 
 def profile_scan(prob, model, thetas, desc="scan", n_match=PROFILE_MATCH):
     """The candidate's scan points, each with the base factors re-matched: ([Point] as scanned, [Point]
@@ -542,6 +581,18 @@ def profile_scan(prob, model, thetas, desc="scan", n_match=PROFILE_MATCH):
     return pts, best
 
 
+def condition_level_accepts(ci):
+    """A refit passes the condition-level route of the acceptance (``run_ladder``): its condition-level test on
+    its own runs passes the pooled gates' levels (BIC below −BIC_MARGIN, F p < F_ALPHA) and its pooled BIC falls.
+    (The ladder offers the route only to refits tested on their signature's own kinds: an effect gated on every
+    kind, ``Effect.gate_kinds``, has its evidence pooled already.)"""
+    from ..ranking import BIC_MARGIN
+
+    cl = ci.get("condition_level_refit")
+    return (cl is not None and cl.get("delta_bic", math.inf) < -BIC_MARGIN and cl["p"] < F_ALPHA
+            and ci.get("delta_bic") is not None and ci["delta_bic"] < 0)
+
+
 def _with_twins(prob, fit, sc, at_res, cand, refits, log=None):
     """The refits with every twin-profile test (:func:`diagnose.dem.twins.twin_refits`) in place of the same
     candidate's Levenberg–Marquardt refit (kept in its JSON row as ``lm_refit``). Not run where a refit already
@@ -571,7 +622,7 @@ def _gn_rss(J, r):
     return float(e @ e)
 
 
-def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter=MAX_ITER, log=None):
+def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), max_iter=MAX_ITER, log=None):
     steps = []
     fit = base_fit
     t0 = time.perf_counter()
@@ -657,6 +708,13 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
                 if np.array_equal(th[fit.k:], info["theta"][fit.k:]) or any(np.array_equal(th, x) for x in scan):
                     continue  # a step clipped onto the null (a bound there) or onto another scan point
                 scan.append(th)
+            # … and the point the condition-level test's own regression asks for (the Gauss–Newton step on the
+            # condition means of the signature's kinds, base factors included): where a multi-parameter effect's
+            # direction is not the diagonal its difference steps scan (mortar:COL planted with its stiffness
+            # trend × 3 and its strength trend × 1.5: the diagonal's best point was 0.013 against 0.027 planted)
+            th_cl = condition_level_start(info, lo, hi)
+            if th_cl is not None and not any(np.array_equal(th_cl, x) for x in scan):
+                scan.append(th_cl)
             held, prof = profile_scan(prob, m2, scan, desc=f"refit +{t}")
             cand[t]["scan"] = [{"factors": m2.public(a.theta), "rss": (a.rss if a.ok else None),
                                 "profiled": m2.public(b.theta), "profiled_rss": (b.rss if b.ok else None)}
@@ -681,8 +739,8 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             F = (d_rss / dk) / max(f2.rss / dof, 1e-300)
             cinfo["F"] = F
             cinfo["F_p"] = float(stats.f.sf(F, dk, dof))
-            if info["cl"] is not None:  # reported, and it tells apart candidates that both pass
-                cinfo["condition_level_refit"] = refit_condition_level(prob, rows, info["cl"], f2.point.r, dk)
+            if info.get("cl_gate") is not None:  # reported, and it tells apart candidates that both pass
+                cinfo["condition_level_refit"] = refit_condition_level(prob, rows, info["cl_gate"], f2.point.r, dk)
             cand[t].update(cinfo)
             refits.append((t, f2, cinfo))
         # a post-peak effect is tested by its twin profile where the fit is above the runs' resolution
@@ -698,7 +756,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
         for t, _, ci in off:
             cl = ci["condition_level_refit"]
             cand[t]["rejected"] = ci["rejected"] = (
-                f"its refit does not explain its signature ({', '.join(sc[t]['cl']['kinds'])}) across the "
+                f"its refit does not explain its signature ({', '.join(cl['kinds'])}) across the "
                 f"conditions: condition-level F = {cl['F']:.3g}, p = {cl['p']:.2g} ≥ {SIGNATURE_ALPHA:g} "
                 f"(residual {cl['rss_cur']:.3g} -> {cl['rss_new']:.3g})")
         gated = refits
@@ -722,7 +780,8 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
         tied = [by[dec.chosen]] + [by[t] for t in dec.tie]
         discr = None
         clr = [x for x in tied if "condition_level_refit" in x[2]]
-        if len(clr) > 1 and len(clr) == len(tied):
+        if (len(clr) > 1 and len(clr) == len(tied)
+                and len({tuple(x[2]["condition_level_refit"]["kinds"]) for x in clr}) == 1):
             # effects tested on their signature's kinds are told apart there: the one whose refit leaves the
             # smaller condition-level residual on those kinds (e.g. interface:rap leaves a 0 % RAP condition
             # untouched, strength:COL moves every condition along exp(c·x)); the pooled BIC cannot, as both
@@ -731,7 +790,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             tied = clr
             a, b = clr[0], clr[1]
             discr = (f"{a[0]} chosen over {b[0]}: on the residual kinds their signatures name "
-                     f"({', '.join(sc[a[0]]['cl']['kinds'])}) its refit leaves a condition-level residual of "
+                     f"({', '.join(a[2]['condition_level_refit']['kinds'])}) its refit leaves a condition-level residual of "
                      f"{a[2]['condition_level_refit']['rss_new']:.3g} against {b[2]['condition_level_refit']['rss_new']:.3g} "
                      f"(units of the replicate scatter; the current model leaves {a[2]['condition_level_refit']['rss_cur']:.3g})")
             if a[0] != dec.chosen:  # the gate of the one told apart
@@ -746,6 +805,24 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             ok = False
             why = (f"BIC falls ({gate:+.1f}) but the F test of its residual drop against the residual that "
                    f"remains gives p = {chosen[2]['F_p']:.2g} ≥ {F_ALPHA:g}")
+        if not ok:
+            # the condition-level route: a condition effect whose evidence lies in one residual kind (mortar:COL
+            # in the rise) moves the pooled RSS by that kind's share only — every kind is scaled by the base's
+            # own residual (ladder_weights), so no single kind can carry the pooled gates however clear it is.
+            # Such a refit is accepted on its condition-level test at the pooled gates' levels (BIC margin,
+            # F_ALPHA) on its own runs, if it also lowers the pooled BIC; the Wald z below still applies
+            alt = [x for x in refits if condition_level_accepts(x[2]) and sc[x[0]]["cl"] is not None
+                   and x[2]["condition_level_refit"]["kinds"] == sc[x[0]]["cl"]["kinds"]]
+            if alt:
+                alt.sort(key=lambda x: x[2]["condition_level_refit"]["delta_bic"])
+                chosen, tied, discr = alt[0], [alt[0]], None
+                cl = chosen[2]["condition_level_refit"]
+                gate = cl["delta_bic"]
+                ok, why = True, None
+                chosen[2]["accepted_on"] = cand[chosen[0]]["accepted_on"] = (
+                    f"the condition level: its refit lowers the condition-level residual on "
+                    f"{', '.join(cl['kinds'])} {cl['rss_cur']:.3g} -> {cl['rss_new']:.3g} (BIC {cl['delta_bic']:+.1f}, "
+                    f"F p = {cl['p']:.2g}); pooled BIC {chosen[2]['delta_bic']:+.1f}")
         if ok:
             # the chosen refit's finite-difference Jacobian: its standard errors, and the next step's scores
             f2 = refresh_jacobian(prob, chosen[1], desc=f"+{chosen[0]}: Jacobian")
@@ -759,7 +836,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
             cand[chosen[0]].update(wald_z=chosen[2]["wald_z"], stderr=chosen[2]["stderr"])
             if not z >= WALD_Z:
                 ok = False
-                why = (f"BIC falls ({gate:+.1f}) but its parameters stay within {WALD_Z:g} "
+                why = (f"{'condition-level ' if chosen[2].get('accepted_on') else ''}BIC falls ({gate:+.1f}) but its parameters stay within {WALD_Z:g} "
                        f"standard errors of their null values (largest |z| = {z:.2g}): the gain is the runs' "
                        "jitter, not the effect")
         step.wall_s += time.perf_counter() - t0
@@ -783,7 +860,7 @@ def run_ladder(prob, base_fit, *, refit_top=2, max_steps=3, exclude=(), max_iter
 
 
 def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, dataset=None, specimens=None,
-                 runner=None, cache=None, scheduler=None, progress=True, exclude=(), refit_top=2, max_steps=3,
+                 runner=None, cache=None, scheduler=None, progress=True, exclude=(), refit_top=REFIT_TOP, max_steps=3,
                  max_iter=MAX_ITER, log=None, test="itt", itt_options=None):
     """Calibrate the base (``stiffness``, ``strength``) and climb the ladder; a :class:`DemDiagnosis`.
 
