@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from asphalt_dem.fileio import atomic_path, save_figure
+from asphalt_dem.fileio import save_figure
 from asphalt_dem.replicates import AT_SCATTER
 
 from . import effects as E
@@ -123,18 +123,10 @@ def plot_ladder(d, path):
 
 
 def write_report(d, out_dir):
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    files = [plot_overlay(d.dataset, d.steps[0].results, out / "sweeps_start.png",
-                          f"calibrated base {d.steps[0].model}: virtual DSR (lines) vs measured (markers)"),
-             plot_overlay(d.dataset, d.steps[-1].results, out / "sweeps_final.png",
-                          f"final model {d.final_model}: virtual DSR (lines) vs measured (markers)"),
-             plot_residuals(d, out / "residuals.png"), plot_ladder(d, out / "ladder.png")]
-    for name, text in (("verdict.txt", d.verdict + "\n"), ("verdict.md", f"# DEM diagnosis (dsr)\n\n{d.verdict}\n")):
-        with atomic_path(out / name) as tmp:
-            tmp.write_text(text)
-        files.append(out / name)
-    return files
+    """All pictures and the verdict of a ``--dem dsr`` diagnosis into ``out_dir`` (the ITT report's layout)."""
+    from .report import write_pictures_and_verdict
+
+    return write_pictures_and_verdict(d, out_dir, plot_overlay, plot_residuals, plot_ladder, "sweeps", "virtual DSR")
 
 
 def _err(e):

@@ -121,13 +121,19 @@ def plot_ladder(d, path):
 
 def write_report(d, out_dir):
     """All pictures and the verdict of a :class:`~diagnose.dem.ladder.DemDiagnosis` into ``out_dir``."""
+    return write_pictures_and_verdict(d, out_dir, plot_overlay, plot_residuals, plot_ladder, "curves", "simulated")
+
+
+def write_pictures_and_verdict(d, out_dir, overlay, residuals, ladder, stem, what):
+    """A virtual test's report: ``STEM_start.png`` / ``STEM_final.png`` (``overlay`` of the base's and the final
+    model's runs against the measurements), ``residuals.png``, ``ladder.png``, ``verdict.txt`` / ``.md``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    files = [plot_overlay(d.dataset, d.steps[0].results, out / "curves_start.png",
-                          f"calibrated base {d.steps[0].model}: simulated (lines) vs measured (markers)"),
-             plot_overlay(d.dataset, d.steps[-1].results, out / "curves_final.png",
-                          f"final model {d.final_model}: simulated (lines) vs measured (markers)"),
-             plot_residuals(d, out / "residuals.png"), plot_ladder(d, out / "ladder.png")]
+    files = [overlay(d.dataset, d.steps[0].results, out / f"{stem}_start.png",
+                     f"calibrated base {d.steps[0].model}: {what} (lines) vs measured (markers)"),
+             overlay(d.dataset, d.steps[-1].results, out / f"{stem}_final.png",
+                     f"final model {d.final_model}: {what} (lines) vs measured (markers)"),
+             residuals(d, out / "residuals.png"), ladder(d, out / "ladder.png")]
     for name, text in (("verdict.txt", d.verdict + "\n"), ("verdict.md", f"# DEM diagnosis ({d.test})\n\n{d.verdict}\n")):
         with atomic_path(out / name) as tmp:
             tmp.write_text(text)
