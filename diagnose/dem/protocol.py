@@ -356,6 +356,13 @@ def sim_at(result, d_mm):
     return np.interp(d_mm, sd, sf, left=0.0, right=sf[-1])
 
 
+def _crossing(d, f, j, lvl):
+    """Displacement where the polyline (d, f) crosses the load ``lvl`` between points j − 1 and j (linear)."""
+    a = j - 1
+    t = (f[a] - lvl) / (f[a] - f[j]) if f[a] != f[j] else 1.0
+    return d[a] + t * (d[j] - d[a])
+
+
 def post_peak_displacements(d_mm, f_kN, fractions):
     """Displacement where a curve, after its peak, first falls to each fraction of its peak (linear between
     points); a curve that never falls that far within its run gives its last displacement (a lower bound)."""
@@ -370,10 +377,7 @@ def post_peak_displacements(d_mm, f_kN, fractions):
         if below.size == 0:
             out[k] = d[-1]
             continue
-        j = i + int(below[0])
-        a = j - 1
-        t = (f[a] - lvl) / (f[a] - f[j]) if f[a] != f[j] else 1.0
-        out[k] = d[a] + t * (d[j] - d[a])
+        out[k] = _crossing(d, f, i + int(below[0]), lvl)
     return out
 
 
@@ -418,12 +422,7 @@ def rise_displacements(d_mm, f_kN, levels_kN):
             out[k] = d[i] * lvl / pk
             continue
         j = int(np.flatnonzero(f[: i + 1] >= lvl)[0])
-        if j == 0:
-            out[k] = d[0]
-            continue
-        a = j - 1
-        t = (lvl - f[a]) / (f[j] - f[a]) if f[j] != f[a] else 1.0
-        out[k] = d[a] + t * (d[j] - d[a])
+        out[k] = d[0] if j == 0 else _crossing(d, f, j, lvl)
     return out
 
 
