@@ -18,16 +18,8 @@ from asphalt_dem.fileio import save_figure
 from asphalt_dem.replicates import AT_SCATTER
 
 from . import effects as E
-
-
-def _plt():
-    from asphalt_dem.plotting import pyplot
-
-    return pyplot()
-
-
-def _label(key):
-    return ", ".join(f"{c} = {v:g}" for c, v in key if v == v) or "all sweeps"
+from .report import _group_label, _plt
+from .verdict import condition_trends
 
 
 def plot_overlay(ds, results, path, title="virtual DSR (lines) vs measured sweeps (markers)"):
@@ -46,7 +38,7 @@ def plot_overlay(ds, results, path, title="virtual DSR (lines) vs measured sweep
             if r is not None and r.get("status", "ok") == "ok":
                 aG.loglog(r["frequency_Hz"], r["G_star_Pa"], "-", color=col, lw=1.4, label=f"{ms.replicate} DEM")
                 ad.semilogx(r["frequency_Hz"], r["phase_deg"], "-", color=col, lw=1.4)
-        aG.set_title(_label(key), fontsize=9)
+        aG.set_title(_group_label(key, "all sweeps"), fontsize=9)
         aG.set_ylabel("|G*| (Pa)")
         ad.set_ylabel("phase angle δ (°)")
         ad.set_xlabel("frequency (Hz)")
@@ -135,20 +127,13 @@ def _err(e):
 
 def _pattern(d):
     """The base's residual trend against each varying condition: mean |G*| and phase residual at its ends."""
-    ds = d.dataset
     g, p = _per_sweep(d, d.steps[0])
+    unit = {"|G*|": (" %", lambda v: 100.0 * math.expm1(v / 100.0)), "phase": ("°", lambda v: v)}  # 100 ln → %
     out = []
-    for c in ds.condition_names:
-        if not ds.varying(c):
-            continue
-        x = ds.condition_values(c)
-        ok = np.isfinite(x)
-        lo, hi = float(x[ok].min()), float(x[ok].max())
-        for name, y, u, show in (("|G*|", g, " %", lambda v: 100.0 * math.expm1(v / 100.0)),  # 100 ln → %
-                                 ("phase", p, "°", lambda v: v)):
-            if ok.sum() >= 3 and np.std(y[ok]) > 0 and abs(float(np.corrcoef(x[ok], y[ok])[0, 1])) >= 0.7:
-                out.append(f"the simulated {name} is {show(np.mean(y[ok][x[ok] == lo])):+.1f}{u} off at {c} = {lo:g} "
-                           f"and {show(np.mean(y[ok][x[ok] == hi])):+.1f}{u} at {c} = {hi:g}")
+    for c, name, lo, ylo, hi, yhi in condition_trends(d.dataset, (("|G*|", g), ("phase", p))):
+        u, show = unit[name]
+        out.append(f"the simulated {name} is {show(ylo):+.1f}{u} off at {c} = {lo:g} and {show(yhi):+.1f}{u} at "
+                   f"{c} = {hi:g}")
     return out
 
 

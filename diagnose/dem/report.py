@@ -22,8 +22,9 @@ def _plt():
     return pyplot()
 
 
-def _group_label(key):
-    return ", ".join(f"{c} = {v:g}" for c, v in key if v == v) or "all specimens"
+def _group_label(key, every="all specimens"):
+    """A condition group's title: its conditions, or ``every`` when the data have none."""
+    return ", ".join(f"{c} = {v:g}" for c, v in key if v == v) or every
 
 
 def plot_overlay(ds, results, path, title="simulated (lines) vs measured (markers) ITT curves"):

@@ -18,13 +18,10 @@ def _factors(fit):
     return ", ".join(f"{k} {v:.3g}" for k, v in pub.items())
 
 
-def _pattern(d):
-    """The strongest residual pattern of the base: peak load / displacement at peak against each varying
-    condition (slope and correlation), or a post-peak bias."""
-    ds = d.dataset
-    per = d.steps[0].per_specimen
-    pk = np.array([e["peak_load_error_pct"] for e in per])
-    dp = np.array([e["displacement_at_peak_error_pct"] for e in per])
+def condition_trends(ds, series, min_r=0.7):
+    """The residual trends worth a sentence: for each varying numeric condition (≥ 3 specimens with a value) and
+    each named per-specimen series whose correlation with it reaches ``min_r`` in size,
+    (condition, name, lowest value, mean there, highest value, mean there)."""
     out = []
     for c in ds.condition_names:
         if not ds.varying(c):
@@ -33,13 +30,23 @@ def _pattern(d):
         ok = np.isfinite(x)
         if ok.sum() < 3:
             continue
-        for name, y in (("peak load", pk), ("displacement at peak", dp)):
+        lo, hi = float(x[ok].min()), float(x[ok].max())
+        for name, y in series:
             r = float(np.corrcoef(x[ok], y[ok])[0, 1]) if np.std(y[ok]) > 0 else 0.0
-            if abs(r) >= 0.7:
-                lo, hi = float(x[ok].min()), float(x[ok].max())
-                ylo = float(np.mean(y[ok][x[ok] == lo]))
-                yhi = float(np.mean(y[ok][x[ok] == hi]))
-                out.append(f"the simulated {name} is {ylo:+.1f} % off at {c} = {lo:g} and {yhi:+.1f} % at {c} = {hi:g}")
+            if abs(r) >= min_r:
+                out.append((c, name, lo, float(np.mean(y[ok][x[ok] == lo])), hi, float(np.mean(y[ok][x[ok] == hi]))))
+    return out
+
+
+def _pattern(d):
+    """The strongest residual pattern of the base: peak load / displacement at peak against each varying
+    condition (slope and correlation), or a post-peak bias."""
+    ds = d.dataset
+    per = d.steps[0].per_specimen
+    pk = np.array([e["peak_load_error_pct"] for e in per])
+    dp = np.array([e["displacement_at_peak_error_pct"] for e in per])
+    out = [f"the simulated {name} is {ylo:+.1f} % off at {c} = {lo:g} and {yhi:+.1f} % at {c} = {hi:g}"
+           for c, name, lo, ylo, hi, yhi in condition_trends(ds, (("peak load", pk), ("displacement at peak", dp)))]
     post = [e.get("post_peak_displacement_error_pct") for e in per if e.get("post_peak_displacement_error_pct") is not None]
     if post and d.noise.available and np.mean(post) > 2 * d.noise.scales.get("post_peak", np.inf):
         out.append(f"the post-peak displacements are {np.mean(post):.0f} % of the peak's travel off (replicates: "
