@@ -14,7 +14,8 @@ in the ITT curve schema for calibrate/diagnose.
 
 The simulated side: :func:`curve_points` reads the peak, the displacement at peak and the travel beyond
 the peak to the first drop below 85/75/65 % of the peak (linear interpolation between curve points) and
-the work under the curve; :func:`compare` gives the per-specimen and per-condition errors of the
+the work under the curve; :func:`parallel_slices` stacks the curves of N sections under one plate travel
+(a specimen's thickness as side-by-side slices); :func:`compare` gives the per-specimen and per-condition errors of the
 ``itt_vs_lab`` rows.
 """
 from __future__ import annotations
@@ -200,6 +201,27 @@ def curve_points(d_mm, f_kN):
     return {"peak_kN": pk, "displacement_at_peak_mm": dp, "post_peak_travel_mm": post,
             "travel_beyond_peak_at_end_mm": float(d[-1] - dp), "work_J": work,
             "work_to_end_J": float(np.trapezoid(f, d))}
+
+
+def parallel_slices(curves, fill="hold"):
+    """The load–displacement curve of N sections side by side under the same plates: ``curves`` is a list
+    of (d_mm, f_kN) from runs of N sections (one frame); the plates impose one travel, so the loads add and the
+    stack's load per section is the mean of the sections' loads at each travel (a 2D section is one slice of
+    the specimen's thickness; slices that do not interact through the thickness: the upper bound of how far
+    their cracks run out of step). Returns (d_mm, f_kN) on the union of the inputs' displacements (exact for
+    piecewise-linear curves) up to the longest run's end. Beyond a shorter run's end its load is unknown:
+    ``fill`` = ``"hold"`` keeps its last load (an upper bound of the stack's), ``"zero"`` drops it to 0 (a
+    lower bound); runs stopped well below the fractions read keep the two close."""
+    if fill not in ("hold", "zero"):
+        raise ValueError(f"parallel_slices: fill must be 'hold' or 'zero', not {fill!r}")
+    cs = [(np.asarray(d, float), np.asarray(f, float)) for d, f in curves]
+    if not cs or any(d.size < 2 or d.size != f.size for d, f in cs):
+        raise ValueError("parallel_slices: every curve needs matching displacement and load arrays of >= 2 points")
+    if any(np.any(np.diff(d) < 0) for d, _ in cs):
+        raise ValueError("parallel_slices: displacements must not go backwards")
+    grid = np.unique(np.concatenate([d for d, _ in cs]))
+    loads = [np.interp(grid, d, f, left=0.0, right=(f[-1] if fill == "hold" else 0.0)) for d, f in cs]
+    return grid, np.mean(loads, axis=0)
 
 
 def compare(sim, e):

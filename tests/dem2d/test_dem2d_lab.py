@@ -106,6 +106,36 @@ def test_curve_points_and_compare_on_a_drawn_curve():
     assert r2["post_peak"][65]["reached"] is False and r2["post_peak"][65]["model_mm"] == pytest.approx(0.5)
 
 
+def test_parallel_slices_add_loads_under_one_travel():
+    """Side-by-side sections under one plate travel: the mean load at each travel, exact for piecewise-linear
+    curves; two brittle triangles whose peaks are 1 mm apart give a stack that declines over their spread."""
+    from dem2d.idealct import curve_points, parallel_slices
+
+    a = ([0.0, 1.0, 2.0], [0.0, 10.0, 0.0])
+    b = ([0.0, 2.0, 3.0], [0.0, 10.0, 0.0])
+    d, f = parallel_slices([a, b])
+    assert d.tolist() == [0.0, 1.0, 2.0, 3.0]
+    assert f.tolist() == pytest.approx([0.0, 7.5, 5.0, 0.0], abs=1e-12)
+    c = curve_points(d, f)  # peak 7.5 at 1; 85 % = 6.375 on the -2.5 kN/mm segment, 65 % = 4.875 on the -5 one
+    assert c["peak_kN"] == pytest.approx(7.5) and c["displacement_at_peak_mm"] == 1.0
+    assert c["post_peak_travel_mm"][85] == pytest.approx(1.125 / 2.5, abs=1e-12)
+    assert c["post_peak_travel_mm"][65] == pytest.approx(1.0 + 0.125 / 5.0, abs=1e-12)
+    # one section alone (or N copies of it) is itself
+    d1, f1 = parallel_slices([a, a, a])
+    assert d1.tolist() == a[0] and f1.tolist() == pytest.approx(a[1], abs=1e-12)
+    # a run stopped early (at 60 % of its peak): its load held (upper bound) or dropped (lower bound)
+    short = ([0.0, 1.0, 1.5], [0.0, 10.0, 6.0])
+    dh, fh = parallel_slices([short, b], fill="hold")
+    dz, fz = parallel_slices([short, b], fill="zero")
+    assert dh.tolist() == dz.tolist() == [0.0, 1.0, 1.5, 2.0, 3.0]
+    assert fh.tolist() == pytest.approx([0.0, 7.5, 6.75, 8.0, 3.0], abs=1e-12)
+    assert fz.tolist() == pytest.approx([0.0, 7.5, 6.75, 5.0, 0.0], abs=1e-12)
+    with pytest.raises(ValueError, match="backwards"):
+        parallel_slices([([0.0, 2.0, 1.0], [0.0, 1.0, 0.5])])
+    with pytest.raises(ValueError, match="fill"):
+        parallel_slices([a], fill="mean")
+
+
 def test_written_curves_read_back_as_itt_curves(tmp_path):
     from asphalt_dem.measurements import load
     from dem2d.idealct import to_section, write_curves
