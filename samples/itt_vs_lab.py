@@ -339,6 +339,10 @@ def main(argv=None):
                     help="how the calibrated softening reaches the predicted lanes: 'ratio' (the effect's G_f / "
                          "snap-back minimum, the minimum recomputed per lane) or 'energy' (lane 1 STOA's G_f in "
                          "J/m² per class, at least each lane's minimum)")
+    ap.add_argument("--slices", type=int, default=0,
+                    help="also evaluate the final model with each lab specimen as N sections side by side under one "
+                         "plate travel (seeds 1..N of its lane; dem2d.idealct.parallel_slices): the rows in 'slices' "
+                         "(no refit; 0: off)")
     ap.add_argument("--no-size-effect", action="store_true")
     ap.add_argument("--pav40", action=argparse.BooleanOptionalAction, default=False,
                     help="also run every LTOA row with the 40 h PAV binder (a sensitivity)")
@@ -394,6 +398,9 @@ def main(argv=None):
             write_json(Path(a.json), assemble(report, steps, stats, t_start))
         shown = assemble(report, steps, stats, t_start)["model"]
         final = next(st for st in steps if st["model"] == shown)  # the model the rows report
+        if a.slices > 1:
+            report["slices"] = slices(steps, data, out, conds, stats, bnd, curves_csv, lab_by_id, summ, runner, a)
+            write_json(Path(a.json), assemble(report, steps, stats, t_start))
         if not a.no_size_effect:
             report["size_effect"] = size_effect(final, data, out, secs, curves_csv, runner, a)
         write_json(Path(a.json), assemble(report, steps, stats, t_start))
@@ -407,6 +414,11 @@ def main(argv=None):
         log(f"lane {r['lane']} {'LTOA' if r['ltoa'] else 'STOA'} {r['role']:<11} peak {_f(r['peak_load_error_pct'])} % "
             f"d_peak {_f(r['displacement_at_peak_error_pct'])} % post-peak {_f(r['post_peak_displacement_error_pct'])} % "
             f"(scatter {r['scatter_peak_load_pct']:.1f} %)")
+    for step in (res.get("slices") or {}).get("steps", []):
+        for r in step["rows"]:
+            log(f"slices ×{res['slices']['n']} {step['model']}: lane {r['lane']} {'LTOA' if r['ltoa'] else 'STOA'} "
+                f"peak {_f(r['peak_load_error_pct'])} % d_peak {_f(r['displacement_at_peak_error_pct'])} % post-peak "
+                f"{_f(r['post_peak_displacement_error_pct'])} % (zero-fill bound {_f(r['post_peak_error_pct_zero_fill'])} %)")
     log(f"missing: {res['missing']}; {time.perf_counter() - t_start:.0f} s")
     return 0
 
@@ -534,6 +546,83 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
             for ms, r in zip(dsk.specimens, results)]}
     return {"model": name, "tokens": tokens, "softening_in_start": soft, "refitted": not (soft and a.softening_iter <= 0), "theta": theta, "calibration": cj, "rows": rows,
             "per_specimen": per_spec, "wall_s": time.perf_counter() - t0}
+
+
+#: the slices' runs go on until the load is below this fraction of their own peak, so the stack reaches its 65 %
+#: point before a slice's run ends (the two fills of parallel_slices then agree: docs/itt_vs_lab.md)
+SLICE_STOP = 0.3
+
+
+def slices(steps, data, out, conds, stats, bnd, curves_csv, lab_by_id, summ, runner, a):
+    """Each ladder step's calibrated factors (no refit) with every lab specimen as ``a.slices`` sections of its
+    lane side by side under one plate travel (sections seeds 1..N, dem2d.idealct.parallel_slices): a 2D section
+    is one slice of the 62 mm thickness, and slices whose cracks run out of step decline slower than any one of
+    them. The rows' errors as the ladder's (the stack against every replicate of the condition), the post-peak
+    both with a stopped slice's load held (the rows) and dropped to 0 (``post_peak_error_pct_zero_fill``)."""
+    from dataclasses import replace
+
+    from diagnose.dem.fitting import Problem
+    from dem2d.idealct import parallel_slices
+
+    n = int(a.slices)
+    secs_n, _ = sections(data, out, n, False)
+    res = {"n": n, "stop_fraction": SLICE_STOP, "sections": {str(k): [s.n for s in v] for k, v in secs_n.items()},
+           "note": ("no refit: each step's factors from its calibration on one section per lane; every replicate of "
+                    "a condition is held against the same stack of the lane's sections 1..N"), "steps": []}
+    for step in steps:
+        soft = step.get("softening_in_start") or {}
+        setup = {}
+        for key in conds:
+            lane, ltoa = key
+            b = bnd[(lane, PAV_FOR[ltoa])]
+            st = start_params(b, note=f"lane {lane} {'LTOA (pav 20)' if ltoa else 'STOA (pav 0)'} binder → mortar",
+                              soft=soft)
+            jobs = []
+            for sec in secs_n[lane]:  # one job per section: a condition's replicates share their run settings
+                dsk = dataset_for(curves_csv, {lane: [sec]}, stats[key]["specimens"])
+                pk = Problem(dsk, st, runner, test=pooled_itt(dsk, ITT_OPTIONS))
+                model = pk.model(step["tokens"])
+                j = pk.jobs(model, np.asarray([step["theta"][nm] for nm in model.names], float))[0]
+                jobs.append(replace(j, settings=dict(j.settings, stop_fraction=SLICE_STOP)))
+            setup[key] = (dsk, jobs)
+        all_res = iter(run_lab_jobs(runner, [j for key in conds for j in setup[key][1]],
+                                    f"slices ×{n} {step['model']}"))
+        rows, curves = [], {}
+        for key in conds:
+            lane, ltoa = key
+            dsk, jobs = setup[key]
+            rr = [next(all_res) for _ in jobs]
+            ok = [r for r in rr if r.get("status") == "ok"]
+            tag = f"lane{lane}_{'LTOA' if ltoa else 'STOA'}"
+            row = {"lane": lane, "ltoa": ltoa, "role": "calibration" if key == (1, 0) else "prediction",
+                   "scatter_peak_load_pct": stats[key]["scatter_peak_load_pct"], "n_slices": len(ok),
+                   "refused": [r.get("reason", "") for r in rr if r.get("status") != "ok"]}
+            if ok:
+                stack = {}
+                for fill in ("hold", "zero"):
+                    d, f = parallel_slices([(r["displacement_mm"], r["load_kN"]) for r in ok], fill=fill)
+                    stack[fill] = {"status": "ok", "displacement_mm": d.tolist(), "load_kN": f.tolist()}
+                er, _ = row_errors(dsk, [stack["hold"]] * len(dsk.specimens), lab_by_id, summ)
+                ez, _ = row_errors(dsk, [stack["zero"]] * len(dsk.specimens), lab_by_id, summ)
+                row.update({k: er.get(k) for k in ("peak_load_error_pct", "displacement_at_peak_error_pct",
+                                                   "post_peak_displacement_error_pct", "peak_load_bias_pct",
+                                                   "displacement_at_peak_bias_pct", "post_peak_travel_mm",
+                                                   "model_peak_load_kN", "model_displacement_at_peak_mm",
+                                                   "model_work_to_post65_J_m2", "measured_work_to_post65_J_m2")})
+                row["post_peak_error_pct_zero_fill"] = ez.get("post_peak_displacement_error_pct")
+                row["per_slice"] = [{"peak_load_kN": r["peak_load_kN"], "displacement_at_peak_mm":
+                                     r["displacement_at_peak_mm"], "stop_reason": r.get("stop_reason")} for r in ok]
+                curves[tag] = {"slices": [{"displacement_mm": r["displacement_mm"], "load_kN": r["load_kN"]}
+                                          for r in ok], "stack": stack["hold"]}
+            rows.append(row)
+        res["steps"].append({"model": step["model"], "rows": rows, "curves": curves,
+                             "mean_post_peak_displacement_error_pct": _mean([r.get("post_peak_displacement_error_pct")
+                                                                            for r in rows]),
+                             "mean_peak_load_error_pct": _mean([r.get("peak_load_error_pct") for r in rows]),
+                             "mean_displacement_at_peak_error_pct": _mean([r.get("displacement_at_peak_error_pct")
+                                                                          for r in rows])})
+    plot_slices(res, stats, out, lab_by_id)
+    return res
 
 
 def size_effect(step, data, out, secs, curves_csv, runner, a):
@@ -686,6 +775,41 @@ def plot(steps, stats, out, lab_by_id):
     fig.suptitle("IDEAL-CT, FHWA PTF lanes 1–4: DEM curves (lines) and the lab's points (dots: peak, 85/75/65 %)")
     save_figure(fig, out / "curves.png")
     plt.close(fig)
+
+
+def plot_slices(res, stats, out, lab_by_id):
+    from asphalt_dem.plotting import pyplot
+    plt = pyplot()
+
+    for step in res["steps"]:
+        fig, axs = plt.subplots(2, 4, figsize=(18, 8), sharex=True)
+        for ax, key in zip(axs.T.ravel(), sorted(stats)):
+            lane, ltoa = key
+            tag = f"lane{lane}_{'LTOA' if ltoa else 'STOA'}"
+            c = step["curves"].get(tag)
+            if c:
+                for k, sl in enumerate(c["slices"]):
+                    ax.plot(sl["displacement_mm"], sl["load_kN"], color="tab:gray", lw=0.6, alpha=0.8,
+                            label="one section (seeds 1..N)" if k == 0 else None)
+                ax.plot(c["stack"]["displacement_mm"], c["stack"]["load_kN"], color="tab:blue", lw=1.8,
+                        label=f"{res['n']} sections side by side (mean load)")
+            for k, sid in enumerate(stats[key]["specimens"]):
+                e = lab_by_id[sid]
+                ax.plot([0, e["peak_mm"]] + [e["post_mm"][q] for q in (85, 75, 65)],
+                        [0, e["peak_kN"]] + [e["post_kN"][q] for q in (85, 75, 65)], "o:", color="k", ms=3, lw=0.6,
+                        label="lab points" if k == 0 else None)
+            ax.set_title(f"lane {lane} {'LTOA' if ltoa else 'STOA'}")
+            ax.grid(alpha=0.3)
+        for ax in axs[-1]:
+            ax.set_xlabel("plate travel (mm, 152.4 mm specimen)")
+        for ax in axs[:, 0]:
+            ax.set_ylabel("load (kN, 62 mm thick)")
+        axs[0, 0].legend(fontsize=8)
+        fig.suptitle(f"IDEAL-CT, FHWA PTF lanes 1–4: {step['model']} (factors of the one-section calibration), "
+                     f"each specimen as {res['n']} sections side by side, against the lab's points")
+        name = "slices_" + step["model"].replace("+", "_") + ".png"
+        save_figure(fig, out / name)
+        plt.close(fig)
 
 
 if __name__ == "__main__":
