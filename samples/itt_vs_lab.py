@@ -2,6 +2,7 @@
 
     python samples/itt_vs_lab.py --json OUT.json [--out out/itt_vs_lab] [--seeds 2] [--workers 2]
                                  [--data ../shared/data/fhwa-ptf-polymer] [--quick] [--no-softening]
+                                 [--slices N]
 
 Reads the data from ../shared (GPL-3.0: never copied here). Steps (docs/itt_vs_lab.md):
 
@@ -18,7 +19,9 @@ Reads the data from ../shared (GPL-3.0: never copied here). Steps (docs/itt_vs_l
    what is missing; with softening bonds (``softening``) the ladder brittle → softening.
 
 Writes OUT.json ({"rows": [...], "missing": [...], ...}), OUT_DIR/curves.png and the run cache
-OUT_DIR/cache (a rerun is free).
+OUT_DIR/cache (a rerun is free). ``--slices N``: every ladder step's factors (no refit) with each lab specimen as
+N sections of its lane side by side under one plate travel (dem2d.idealct.parallel_slices), JSON ``slices``
+and OUT_DIR/slices_MODEL.png.
 """
 from __future__ import annotations
 
@@ -340,8 +343,8 @@ def main(argv=None):
                          "snap-back minimum, the minimum recomputed per lane) or 'energy' (lane 1 STOA's G_f in "
                          "J/m² per class, at least each lane's minimum)")
     ap.add_argument("--slices", type=int, default=0,
-                    help="also evaluate the final model with each lab specimen as N sections side by side under one "
-                         "plate travel (seeds 1..N of its lane; dem2d.idealct.parallel_slices): the rows in 'slices' "
+                    help="also evaluate every ladder step's calibrated factors with each lab specimen as N sections "
+                         "side by side under one plate travel (seeds 1..N of its lane; dem2d.idealct.parallel_slices): the rows in 'slices' "
                          "(no refit; 0: off)")
     ap.add_argument("--no-size-effect", action="store_true")
     ap.add_argument("--pav40", action=argparse.BooleanOptionalAction, default=False,
