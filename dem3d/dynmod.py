@@ -74,10 +74,13 @@ def _with_spring(a, k):
 
 
 def _merge_identical(g):
-    """gk with two identical Kelvin elements in series → one element (halved K and C): same law."""
+    """gk whose Kelvin elements are two identical halves in series (K = K' + K', C = C' + C') → the half's
+    elements with halved K and C: the same law with half the elements (a mastic–mastic contact of a ``kelvin:N``
+    mastic keeps N elements, so N up to the contact's 4 runs)."""
     K, C = g["K"], g["C"]
-    if len(K) == 2 and np.isclose(K[0], K[1]) and np.isclose(C[0], C[1]):
-        return {**g, "K": [K[0] / 2], "C": [C[0] / 2]}
+    n = len(K) // 2
+    if len(K) == 2 * n and n > 0 and np.allclose(K[:n], K[n:]) and np.allclose(C[:n], C[n:]):
+        return {**g, "K": [k / 2 for k in K[:n]], "C": [c / 2 for c in C[:n]]}
     return g
 
 
@@ -346,6 +349,45 @@ def geometry(params, size_mm=None, element_mm=None, where="--params"):
     return size, element_mm * 1e-3
 
 
+#: the conversion settings a dynmod P.json may hold (key: default, lower bound, upper bound, lower bound included)
+CONVERSION = {"element_mm": (2.5, 0.0, np.inf, False), "aggregate_fraction": (0.45, 0.0, np.inf, True),
+              "strain": (1e-4, 0.0, np.inf, False), "aggregate_E_Pa": (AGG_E_PA, 0.0, np.inf, False),
+              "contact_delta": (DELTA_LATTICE, 0.0, np.inf, False),
+              "shear_ratio_mastic": (ALPHA_MASTIC, 0.0, 1.0, False),
+              "shear_ratio_aggregate": (ALPHA_AGGREGATE, 0.0, 1.0, False),
+              "mastic_density_kg_m3": (MASTIC_DENSITY, 0.0, np.inf, False),
+              "aggregate_density_kg_m3": (AGGREGATE_DENSITY, 0.0, np.inf, False)}
+
+
+def conversion(params, where="--params"):
+    """The prism's conversion settings from a (preset-expanded) P.json, each checked against its range, else its
+    default (:data:`CONVERSION`): what :func:`run` and ``diagnose --dem dynmod`` read alike."""
+    out = {}
+    for key, (default, lo, hi, incl_lo) in CONVERSION.items():
+        v = params.get(key, default)
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            v = float("nan")
+        if not (np.isfinite(v) and (v >= lo if incl_lo else v > lo) and v <= hi):
+            raise InputError(f"{key}={params.get(key)!r} outside its range ({lo:g}, {hi:g}]", path=where,
+                             field=key, fix="see docs/dem3d.md (dynmod parameters)")
+        out[key] = v
+    return out
+
+
+
+def params_gradation(params, where="--params"):
+    """P.json's ``gradation_mm`` (sieve mm → % passing) as numbers, or None (then :data:`GRADATION`)."""
+    if not isinstance(params.get("gradation_mm"), dict):
+        return None
+    try:
+        return {float(k): float(v) for k, v in params["gradation_mm"].items()}
+    except (TypeError, ValueError):
+        raise InputError("gradation_mm must map sieve mm to % passing", path=where, field="gradation_mm",
+                         fix='e.g. {"2": 0, "4": 35, "8": 100}') from None
+
+
 def run(params, frequencies=(1.0, 2.0, 5.0, 10.0), size=None, element=None,
         aggregate_fraction=None, modified_fraction=0.0, modified_wt_pct=None, modified_factor=0.4,
         strain=None, omega_ratio=0.2, n_cycles=3, seed=0, E_agg=None, gradation=None,
@@ -363,17 +405,6 @@ def run(params, frequencies=(1.0, 2.0, 5.0, 10.0), size=None, element=None,
     t0 = time.perf_counter()
     params = expand(params)
 
-    def num(key, default, lo=0.0, hi=np.inf, incl_lo=False):
-        v = params.get(key, default)
-        try:
-            v = float(v)
-        except (TypeError, ValueError):
-            v = float("nan")
-        if not (np.isfinite(v) and (v >= lo if incl_lo else v > lo) and v <= hi):
-            raise InputError(f"{key}={params.get(key)!r} outside its range ({lo:g}, {hi:g}]", path="--params",
-                             field=key, fix="see docs/dem3d.md (dynmod parameters)")
-        return v
-
     if size is None:
         sz = params.get("size_mm", [50.0, 50.0, 80.0])
         try:
@@ -382,21 +413,15 @@ def run(params, frequencies=(1.0, 2.0, 5.0, 10.0), size=None, element=None,
         except (TypeError, ValueError, AssertionError):
             raise InputError(f"size_mm={sz!r} is not three positive lengths", path="--params", field="size_mm",
                              fix="e.g. [50, 50, 80] (x, y, z mm; loaded along z)") from None
-    element = num("element_mm", 2.5) * 1e-3 if element is None else element
-    aggregate_fraction = num("aggregate_fraction", 0.45, incl_lo=True) if aggregate_fraction is None else aggregate_fraction
-    strain = num("strain", 1e-4) if strain is None else strain
-    E_agg = num("aggregate_E_Pa", AGG_E_PA) if E_agg is None else E_agg
-    delta = num("contact_delta", DELTA_LATTICE)
-    alpha = num("shear_ratio_mastic", ALPHA_MASTIC, hi=1.0)
-    alpha_agg = num("shear_ratio_aggregate", ALPHA_AGGREGATE, hi=1.0)
-    rho_m = num("mastic_density_kg_m3", MASTIC_DENSITY)
-    rho_a = num("aggregate_density_kg_m3", AGGREGATE_DENSITY)
-    if gradation is None and isinstance(params.get("gradation_mm"), dict):
-        try:
-            gradation = {float(k): float(v) for k, v in params["gradation_mm"].items()}
-        except (TypeError, ValueError):
-            raise InputError("gradation_mm must map sieve mm to % passing", path="--params", field="gradation_mm",
-                             fix='e.g. {"2": 0, "4": 35, "8": 100}') from None
+    conv = conversion(params)
+    element = conv["element_mm"] * 1e-3 if element is None else element
+    aggregate_fraction = conv["aggregate_fraction"] if aggregate_fraction is None else aggregate_fraction
+    strain = conv["strain"] if strain is None else strain
+    E_agg = conv["aggregate_E_Pa"] if E_agg is None else E_agg
+    delta, alpha, alpha_agg = conv["contact_delta"], conv["shear_ratio_mastic"], conv["shear_ratio_aggregate"]
+    rho_m, rho_a = conv["mastic_density_kg_m3"], conv["aggregate_density_kg_m3"]
+    if gradation is None:
+        gradation = params_gradation(params)
     freqs = check_frequencies(frequencies)
     if not (0 < strain <= 5e-4):
         raise InputError(f"strain amplitude {strain:g} outside the linear range (0, 5e-4] of asphalt "

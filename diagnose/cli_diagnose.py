@@ -1,6 +1,6 @@
 """``asphalt-dem diagnose DATA.csv [DATA2.csv …] --model MODEL --json OUT.json [--report DIR]``, and the DEM's
 ``asphalt-dem diagnose CURVES.csv --dem itt --specimens DIR --params START.json --json OUT.json [--report DIR]``
-(or ``--dem dsr`` on measured DSR sweeps; dispatched to :mod:`diagnose.dem`). The command checks its options, calls :func:`diagnose.diagnose` and writes
+(or ``--dem dsr`` on measured DSR sweeps, ``--dem dynmod`` on measured |E*| sweeps; dispatched to :mod:`diagnose.dem`). The command checks its options, calls :func:`diagnose.diagnose` and writes
 (:func:`diagnose.write_report`, the JSON); the work is in the library."""
 from __future__ import annotations
 
@@ -25,7 +25,8 @@ def add_arguments(p):
 
     g.add_argument("--dem", choices=sorted(TESTS),
                    help="diagnose the DEM on this virtual test instead of a rheology model: itt (measured ITT curves, "
-                        "dem2d) or dsr (measured DSR sweeps of the mastic/binder, the dem3d virtual DSR)")
+                        "dem2d), dsr (measured DSR sweeps of the mastic/binder, the dem3d virtual DSR) or dynmod "
+                        "(measured |E*| sweeps of a mixture, the dem3d tension-compression prism)")
     g.add_argument("--specimens", metavar="DIR", help="--dem: folder with DIR/SPECIMEN.npz of every measured specimen "
                    "(--dem dsr: dem3d specimens, optional)")
     g.add_argument("--params", metavar="START.json", help="--dem: start parameter set (dem2d JSON; --dem dsr: a dem3d "
@@ -52,11 +53,13 @@ def run(args):
     args.max_steps = 6 if args.max_steps is None else args.max_steps
     for opt in ("specimens", "params", "preset", "scheduler", "cache", "workers", "synth_gradation", "synth_n",
                 "synth_size_mm", "synth_seed", "synth_disk_mm", "synth_dir", "rate_mm_min", "dsr_frequencies",
-                "dsr_temperature_c", "dsr_diameter_mm", "dsr_gap_mm", "dsr_particle_mm"):
+                "dsr_temperature_c", "dsr_diameter_mm", "dsr_gap_mm", "dsr_particle_mm", "dynmod_frequencies",
+                "dynmod_temperature_c", "dynmod_size_mm", "dynmod_element_mm", "dynmod_seed"):
         if getattr(args, opt) is not None:
             opt = opt.replace("_", "-")
             raise InputError(f"--{opt} belongs to a DEM diagnosis", field=f"--{opt}",
-                             fix="add --dem itt (measured ITT curves) or --dem dsr (DSR sweeps), or leave it out")
+                             fix="add --dem itt (measured ITT curves), --dem dsr (DSR sweeps) or --dem dynmod (|E*| "
+                                 "sweeps), or leave it out")
     if not args.model:
         raise InputError("no start model", field="--model", fix="give --model MODEL (e.g. burgers+tts), or --dem itt "
                          "for ITT curves against the DEM")

@@ -10,7 +10,8 @@ Public API (imported lazily):
   ``to_json()`` is the ``asphalt-dem diagnose --dem itt`` JSON;
 * :func:`make_itt_set` — engine-made curve sets with planted effects; :mod:`.effects` — the effect library;
 * :data:`TESTS` — the virtual tests by name (``itt``; ``dsr``: :mod:`.dsr`, the dem3d virtual DSR against measured
-  sweeps, :func:`read_dsr_sweeps`, :func:`make_dsr_set`).
+  sweeps, :func:`read_dsr_sweeps`, :func:`make_dsr_set`; ``dynmod``: :mod:`.dynmod`, the dem3d tension–compression
+  prism against measured |E*| sweeps, :func:`read_dynmod_sweeps`, :func:`make_dynmod_set`).
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ _LAZY = {"read_itt_curves": "protocol", "Dataset": "protocol", "MeasuredSpecimen
          "Problem": "fitting", "Model": "fitting", "levenberg_marquardt": "fitting",
          "diagnose_dem": "ladder", "DemDiagnosis": "ladder", "make_itt_set": "synthetic",
          "write_report": "report", "plot_overlay": "report", "DSR": "dsr", "read_dsr_sweeps": "dsr",
-         "make_dsr_set": "dsr"}
+         "make_dsr_set": "dsr", "DynMod": "dynmod", "read_dynmod_sweeps": "dynmod", "make_dynmod_set": "dynmod"}
 __all__ = sorted(_LAZY)
 
 

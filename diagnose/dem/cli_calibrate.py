@@ -1,5 +1,6 @@
 """``asphalt-dem calibrate CURVES.csv --specimens DIR --params START.json --fit stiffness,strength --json OUT.json``,
-and ``asphalt-dem calibrate SWEEPS.csv --dem dsr --params P.json [--fit stiffness,viscosity] --json OUT.json``."""
+``asphalt-dem calibrate SWEEPS.csv --dem dsr --params P.json [--fit stiffness,viscosity] --json OUT.json`` and
+``asphalt-dem calibrate SWEEPS.csv --dem dynmod --params P.json [--fit stiffness,viscosity] --json OUT.json``."""
 from __future__ import annotations
 
 import sys
@@ -23,6 +24,25 @@ def add_dem_inputs(p, prefix=""):
     p.add_argument("--rate-mm-min", type=float, default=None, help=prefix + "lab plate speed of the specimens whose "
                    "file has no rate_mm_min (default 50, the IDEAL-CT's)")
     add_dsr_inputs(p)
+    add_dynmod_inputs(p)
+
+
+#: the virtual dynamic-modulus test's options (``--dem dynmod``), with their defaults in diagnose.dem.dynmod
+DYNMOD_OPTIONS = ("dynmod_frequencies", "dynmod_temperature_c", "dynmod_size_mm", "dynmod_element_mm", "dynmod_seed")
+
+
+def add_dynmod_inputs(p):
+    h = "--dem dynmod: "
+    p.add_argument("--dynmod-frequencies", type=int, default=None, metavar="N",
+                   help=h + "measured frequencies simulated per sweep, spread evenly in log frequency (default 5)")
+    p.add_argument("--dynmod-temperature-c", type=float, default=None, metavar="T",
+                   help=h + "use the sweeps at this temperature only (several temperatures need a WLF shift in "
+                        "the start parameters)")
+    p.add_argument("--dynmod-size-mm", default=None, metavar="X,Y,Z",
+                   help=h + "the DEM prism, loaded along Z (default P.json's size_mm, else 20,20,32)")
+    p.add_argument("--dynmod-element-mm", type=float, default=None,
+                   help=h + "its lattice element (default P.json's element_mm, else 2.5: 896 elements)")
+    p.add_argument("--dynmod-seed", type=int, default=None, help=h + "seed of the prism's aggregates (default 0)")
 
 
 #: the virtual DSR's options (``--dem dsr``), with their defaults in diagnose.dem.dsr
@@ -54,16 +74,17 @@ def add_common(p):
     from .protocol import TESTS
 
     p.add_argument("--dem", choices=sorted(TESTS), default="itt",
-                   help="the virtual test: itt (measured ITT curves, dem2d; default) or dsr (measured DSR sweeps of "
-                        "the mastic/binder, the dem3d virtual DSR)")
+                   help="the virtual test: itt (measured ITT curves, dem2d; default), dsr (measured DSR sweeps of "
+                        "the mastic/binder, the dem3d virtual DSR) or dynmod (measured |E*| sweeps of a mixture, the "
+                        "dem3d tension-compression prism)")
     p.add_argument("--specimens", metavar="DIR", help="folder with DIR/SPECIMEN.npz for every measured specimen "
-                   "(--dem dsr: dem3d specimens, optional)")
+                   "(--dem dsr/dynmod: dem3d specimens, optional)")
     add_dem_inputs(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--params", metavar="START.json", help="start parameter set (dem2d JSON, may say \"base\": PRESET; "
-                   "--dem dsr: a dem3d mastic P.json or an asphalt-dem fit JSON)")
-    g.add_argument("--preset", help="start from a named preset (default sheng2020; --dem dsr: a dem3d preset, "
-                   "default dsr-example)")
+                   "--dem dsr/dynmod: a dem3d mastic P.json or an asphalt-dem fit JSON)")
+    g.add_argument("--preset", help="start from a named preset (default sheng2020; --dem dsr/dynmod: a dem3d preset, "
+                   "default dsr-example / dynmod-example)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (default: a LocalCluster of "
                    "single-threaded workers, one per core)")
     p.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: the cores)")
@@ -71,11 +92,11 @@ def add_common(p):
 
 
 def add_arguments(p):
-    p.add_argument("curves", nargs="+", metavar="CURVES.csv", help="measured ITT curves or (--dem dsr) DSR sweeps "
-                   "(contract schema)")
+    p.add_argument("curves", nargs="+", metavar="CURVES.csv", help="measured ITT curves, (--dem dsr) DSR sweeps or "
+                   "(--dem dynmod) |E*| sweeps (contract schema)")
     add_common(p)
     p.add_argument("--fit", default=None, help="comma-separated factors/effects to fit (default the test's base: "
-                   "stiffness,strength for itt, stiffness,viscosity for dsr; e.g. stiffness,strength,interface:rap)")
+                   "stiffness,strength for itt, stiffness,viscosity for dsr and dynmod; e.g. stiffness,strength,interface:rap)")
     p.add_argument("--json", required=True, metavar="OUT.json", help="write the calibration here")
     p.add_argument("--plot", metavar="PNG", help="overlay of simulated and measured curves")
     p.add_argument("--max-iter", type=int, default=8, help="Levenberg–Marquardt iterations (default 8)")
@@ -159,10 +180,28 @@ def read_dataset(args, curves, out_json, tokens=(), option="--fit", start=None):
     from .protocol import get_test
 
     name = getattr(args, "dem", None) or "itt"
-    if name == "dsr":
-        for o in ITT_OPTIONS:
+    own = {"itt": ITT_OPTIONS, "dsr": DSR_OPTIONS, "dynmod": DYNMOD_OPTIONS}
+    whose = {"itt": "the ITT", "dsr": "the virtual DSR", "dynmod": "the virtual dynamic-modulus test"}
+    for other, opts in own.items():
+        if other == name:
+            continue
+        for o in opts:
             if getattr(args, o, None) is not None:
-                raise InputError(f"{_opt(o)} belongs to the ITT", field=_opt(o), fix="leave it out with --dem dsr")
+                raise InputError(f"{_opt(o)} belongs to {whose[other]}", field=_opt(o),
+                                 fix=(f"leave it out with --dem {name}" if other == "itt" else
+                                      f"add --dem {other}, or leave it out"))
+    if name == "dynmod":
+        from .dynmod import DEFAULT_N_FREQUENCIES as NF
+
+        test = get_test("dynmod")
+        kw = dict(n_frequencies=NF if args.dynmod_frequencies is None else args.dynmod_frequencies,
+                  temperature_C=args.dynmod_temperature_c, size_mm=args.dynmod_size_mm,
+                  element_mm=args.dynmod_element_mm, seed=0 if args.dynmod_seed is None else args.dynmod_seed,
+                  params=start)
+        ds = test.read(curves, None, attach=False, **kw)
+        check_condition_effects(ds, tokens, option)
+        return test.read(curves, args.specimens, **kw), None
+    if name == "dsr":
         from .dsr import DEFAULT_GEOMETRY_MM, DEFAULT_N_FREQUENCIES
 
         test = get_test("dsr")
@@ -173,9 +212,6 @@ def read_dataset(args, curves, out_json, tokens=(), option="--fit", start=None):
         ds = test.read(curves, None, attach=False, **kw)
         check_condition_effects(ds, tokens, option)
         return test.read(curves, args.specimens, **kw), None
-    for o in DSR_OPTIONS:
-        if getattr(args, o, None) is not None:
-            raise InputError(f"{_opt(o)} belongs to the virtual DSR", field=_opt(o), fix="add --dem dsr, or leave it out")
     sections = _sections(args, out_json)
     if sections is None and not args.specimens:
         raise InputError("the measured curves need their DEM specimens", field="--specimens",

@@ -33,15 +33,16 @@ from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from asphalt_dem import replicates
 from asphalt_dem.errors import InputError
 
-from .protocol import TESTS, Dataset, Noise, VirtualTest, _round
+from .protocol import TESTS
+from .sweep import (MeasuredSweep as _Sweep, SweepDataset, SweepNoise, SweepTest, check_temperatures,
+                    make_sweep_set, pick_frequencies, placeholder_sweeps, read_sweeps, sweep_noise)  # noqa: F401
 
 #: columns of a DSR row that are test settings per point, not conditions
 DSR_TEST_COLUMNS = ("strain_pct",)
@@ -67,64 +68,16 @@ def specimen3d_hash(spec):
 
 
 @dataclass
-class MeasuredSweep:
-    """One measured sweep: a replicate's points at one temperature (ascending frequency), its conditions and
-    its DEM specimen. ``specimen`` is the sweep's id (``REPLICATE@T``), ``replicate`` the file's specimen id."""
-
-    specimen: str
-    replicate: str
-    temperature_C: float
-    frequency_Hz: np.ndarray
-    G_star_Pa: np.ndarray
-    phase_deg: np.ndarray
-    strain: np.ndarray  # measured strain amplitude per point (fraction; NaN where not given)
-    conditions: dict
-    source: str
-    rows: list
-    sim_index: np.ndarray = None  # the measured points simulated
-    spec: object = None  # dem3d.specimen.Specimen3D
-    spec_path: str = ""
-    spec_hash: str = ""
+class MeasuredSweep(_Sweep):
+    """One measured DSR sweep (:class:`diagnose.dem.sweep.MeasuredSweep`): ``modulus`` is |G*| in Pa."""
 
     @property
-    def sim_frequencies(self):
-        return self.frequency_Hz[self.sim_index]
-
-    def phase_content(self):
-        return {}
+    def G_star_Pa(self):
+        return self.modulus
 
 
-class DsrDataset(Dataset):
-    """The measured sweeps of one diagnosis; replicates share the temperature and every condition value."""
-
-    def groups(self):
-        out = {}
-        for k, ms in enumerate(self.specimens):
-            key = tuple((c, _round(ms.conditions.get(c, math.nan))) for c in self.condition_names)
-            key = key + (("temperature_C", _round(ms.temperature_C)),)
-            out.setdefault(key, []).append(k)
-        return out
-
-    def has_phase(self, phase):
-        return any(ms.spec is not None and np.any(np.asarray(ms.spec.phase) == phase) for ms in self.specimens)
-
-    @property
-    def temperatures(self):
-        return sorted({_round(ms.temperature_C) for ms in self.specimens})
-
-
-def pick_frequencies(f, n):
-    """Indices of ``n`` of the ascending frequencies ``f`` spread evenly in log frequency (all when ≤ n)."""
-    f = np.asarray(f, float)
-    if n >= f.size:
-        return np.arange(f.size)
-    target = np.linspace(math.log(f[0]), math.log(f[-1]), n)
-    lf = np.log(f)
-    out = []
-    for t in target:
-        order = np.argsort(np.abs(lf - t))
-        out.append(int(next(i for i in order if int(i) not in out)))
-    return np.array(sorted(out))
+class DsrDataset(SweepDataset):
+    """The measured DSR sweeps of one diagnosis (:class:`diagnose.dem.sweep.SweepDataset`)."""
 
 
 def read_dsr_sweeps(paths, specimens_dir=None, *, n_frequencies=DEFAULT_N_FREQUENCIES, temperature_C=None,
@@ -135,71 +88,10 @@ def read_dsr_sweeps(paths, specimens_dir=None, *, n_frequencies=DEFAULT_N_FREQUE
     start ``params`` (C1, C2_K, Tref_C). ``geometry_mm`` = (diameter, gap, sphere size) of the lattice cylinder
     every sweep runs on, or ``specimens_dir`` with DIR/REPLICATE.npz (dem3d specimens) or ``specimens``
     {replicate id: Specimen3D}. Every refusal is one :class:`InputError` naming file, field and fix."""
-    from asphalt_dem.measurements import load
-
-    if isinstance(paths, (str, Path)):
-        paths = [paths]
-    paths = [Path(p) for p in paths]
-    where = ", ".join(map(str, paths))
-    if not paths:
-        raise InputError("no measurement file given", field="DATA.csv", fix="give the measured DSR sweep CSV")
-    if not (isinstance(n_frequencies, int) and n_frequencies >= 2):
-        raise InputError(f"{n_frequencies!r} frequencies per sweep", field="--dsr-frequencies",
-                         fix="simulate at least 2 frequencies per sweep, e.g. --dsr-frequencies 5")
-    m = load(paths)
-    if "dsr" not in m.sweeps:
-        have = sorted(set(m.sweeps) | ({"itt"} if m.itt else set()) | ({"mscr"} if m.mscr is not None else set()))
-        raise InputError(f"no dsr rows (the file has {', '.join(have) or 'none'})", path=where, field="column test",
-                         fix="give rows with test = dsr and columns specimen,temperature_C,frequency_Hz,G_star_Pa,"
-                             "phase_deg (or use --dem itt for ITT curves)")
-    s = m.sweeps["dsr"]
-    keep = np.ones(s.n, bool)
-    if temperature_C is not None:
-        keep = np.abs(s.temperature_C - float(temperature_C)) <= 0.5
-        if not keep.any():
-            ts = np.unique(s.temperature_C)
-            raise InputError(f"no dsr rows at {float(temperature_C):g} °C (the file has "
-                             f"{', '.join(f'{t:g}' for t in ts)} °C)", path=where, field="column temperature_C",
-                             fix="name a temperature the file has with --dsr-temperature-c")
-        s = s.subset(keep)
-    cond_names = [c for c in s.conditions if c not in DSR_TEST_COLUMNS]
-    tg = replicates.groups(s.temperature_C, np.ones(s.n))  # temperature groups (0.1 °C)
-    out = []
-    sid = np.asarray(s.specimen).astype(str)
-    for rep in dict.fromkeys(sid.tolist()):
-        for g in sorted(set(tg[sid == rep].tolist())):
-            idx = np.flatnonzero((sid == rep) & (tg == g))
-            idx = idx[np.argsort(s.frequency_Hz[idx], kind="stable")]
-            src = [s.source[i] for i in idx]
-            T = float(np.mean(s.temperature_C[idx]))
-            cond = {}
-            for c in cond_names:
-                v = s.conditions[c][idx]
-                fin = np.unique(v[np.isfinite(v)])
-                if fin.size > 1:
-                    raise InputError(f"specimen {rep}: condition {c} changes within its sweep at {T:g} °C "
-                                     f"({', '.join(f'{x:g}' for x in fin[:4])})", path=src[0].rsplit(":", 1)[0],
-                                     field=f"row {src[0].rsplit(':', 1)[1]}, column {c}",
-                                     fix="a condition is one value per sweep: give each condition its own specimen "
-                                         "id, or name a per-point setting strain_pct")
-                cond[c] = float(fin[0]) if fin.size else math.nan
-            if idx.size < 2:
-                raise InputError(f"specimen {rep} at {T:g} °C has {idx.size} point: a sweep needs two frequencies "
-                                 "at least", path=src[0].rsplit(":", 1)[0], field=f"row {src[0].rsplit(':', 1)[1]}, "
-                                 "column frequency_Hz", fix="give each specimen's sweep at two or more frequencies")
-            strain = (s.conditions["strain_pct"][idx] / 100.0 if "strain_pct" in s.conditions
-                      else np.full(idx.size, np.nan))
-            ms = MeasuredSweep(f"{rep}@{T:g}C", rep, T, s.frequency_Hz[idx], s.modulus_Pa[idx], s.phase_deg[idx],
-                               strain, cond, src[0].rsplit(":", 1)[0], [int(x.rsplit(":", 1)[1]) for x in src])
-            ms.sim_index = pick_frequencies(ms.frequency_Hz, n_frequencies)
-            out.append(ms)
-    ds = DsrDataset("dsr", out, cond_names, paths)
-    temps = ds.temperatures
-    if len(temps) > 1 and params is not None and "C1" not in params:
-        raise InputError(f"the sweeps are at {len(temps)} temperatures ({', '.join(f'{t:g}' for t in temps)} °C) "
-                         "but the start parameters have no WLF shift", path=where, field="column temperature_C",
-                         fix="pick one with --dsr-temperature-c T, or start from parameters with C1, C2_K, Tref_C "
-                             "(asphalt-dem fit --model burgers+tts)")
+    ds = read_sweeps(paths, "dsr", n_frequencies=n_frequencies, temperature_C=temperature_C,
+                     test_columns=DSR_TEST_COLUMNS, frequencies_option="--dsr-frequencies",
+                     temperature_option="--dsr-temperature-c", sweep_cls=MeasuredSweep, dataset_cls=DsrDataset)
+    check_temperatures(ds, params, "--dsr-temperature-c", "asphalt-dem fit --model burgers+tts")
     if attach:
         attach_specimens(ds, specimens_dir, specimens, geometry_mm, params)
     return ds
@@ -302,63 +194,30 @@ def _simulate_dsr(spec, params, settings):
             "n_particles": int(spec.n), "stop_reason": "sweep done", "wall_s": time.perf_counter() - t0}
 
 
-@dataclass
-class DsrNoise(Noise):
-    """The replicate scatter of DSR sweeps (:mod:`asphalt_dem.replicates`): ``G_star_pct`` and ``phase_deg``
-    (mean absolute deviations: the contract's measures), the SDs as residual scales."""
-
-    G_star_pct: float = math.nan
-    phase_deg: float = math.nan
-    n_points: int = 0
-
-    def to_json(self):
-        return {"available": self.available, "G_star_pct": self.G_star_pct, "phase_deg": self.phase_deg,
-                "residual_sd": self.scales, "replicate_sd": self.replicate_scales or self.scales,
-                "run_jitter_sd": self.jitter, "ladder_sd": self.ladder_scales, "dof": self.dof,
-                "n_groups": self.n_groups, "n_specimens": self.n_specimens, "n_points": self.n_points,
-                "rule": "asphalt_dem.replicates: points at one temperature, frequency (0.5 %) and conditions (5 %) "
-                        "of two or more specimens; deviations from the group mean x sqrt(n/(n-1)); |G*| in 100 ln "
-                        "units", "note": self.note}
+#: the DSR's replicate noise (:class:`diagnose.dem.sweep.SweepNoise`)
+DsrNoise = SweepNoise
 
 
 def dsr_noise(ds):
     """The replicate noise floor of every measured point of the sweeps (one rule: asphalt_dem.replicates)."""
-    sp = ds.specimens
-    T = np.concatenate([np.full(ms.frequency_Hz.size, ms.temperature_C) for ms in sp])
-    f = np.concatenate([ms.frequency_Hz for ms in sp])
-    G = np.concatenate([ms.G_star_Pa for ms in sp])
-    d = np.concatenate([ms.phase_deg for ms in sp])
-    rep = np.concatenate([[ms.replicate] * ms.frequency_Hz.size for ms in sp])
-    cond = {c: np.concatenate([np.full(ms.frequency_Hz.size, ms.conditions.get(c, math.nan)) for ms in sp])
-            for c in ds.condition_names}
-    nz = replicates.noise(T, f, G, d, rep, cond)
-    groups = [g for g in ds.groups().values() if len(g) >= 2]
-    if nz is None:
-        return DsrNoise(False, scales=dict(DEFAULT_SCALES),
-                        note="no replicate sweeps (equal temperature and conditions): no noise floor; residuals "
-                             "weighted by default scales and acceptance by BIC alone")
-    sd = {"G_star": max(nz["G_sd_pct"], MIN_SCALE["G_star"]), "phase": max(nz["phase_sd_deg"], MIN_SCALE["phase"])}
-    return DsrNoise(True, scales=sd, dof=max(int(nz["n_points"]) - int(nz["n_groups"]), 1), n_groups=len(groups),
-                    n_specimens=sum(len(g) for g in groups), G_star_pct=float(nz["G_star_pct"]),
-                    phase_deg=float(nz["phase_deg"]), n_points=int(nz["n_points"]))
+    return sweep_noise(ds, "G_star", DEFAULT_SCALES, MIN_SCALE)
 
 
-class DSR(VirtualTest):
-    """The virtual DSR against measured mastic/binder frequency sweeps (module docstring)."""
+class DSR(SweepTest):
+    """The virtual DSR against measured mastic/binder frequency sweeps (module docstring); residuals, errors, noise,
+    the matched start and the report are the sweep tests' (:class:`diagnose.dem.sweep.SweepTest`)."""
 
     name = "dsr"
-    measures = ("G_star_pct", "phase_deg")
-    components = ("G_star", "phase")
-    #: the base factors of its calibration and diagnosis
-    base = ("stiffness", "viscosity")
+    component = "G_star"
+    modulus_key = "G_star_Pa"
+    label = "|G*|"
+    unit = "Pa"
+    title = "virtual DSR"
+    sweep_name = "DSR"
+    explains = "the calibrated mastic"
+    loaded = "mastic"
+    default_scales = DEFAULT_SCALES
     min_scale = MIN_SCALE
-    #: a run is deterministic and smooth in its parameters: no jitter probe, Levenberg–Marquardt calibration
-    jittery = False
-    calibration_method = "lm"
-    what = "sweeps"
-
-    def __init__(self, itt_options=None, **kw):
-        self.options = dict(kw)
 
     def read(self, paths, specimens_dir=None, **kw):
         if kw.pop("sections", None) is not None:
@@ -390,113 +249,14 @@ class DSR(VirtualTest):
     def simulate(self, spec, params, settings):
         return _simulate_dsr(spec, params, settings)
 
-    def residual_parts(self, ms, result):
-        """``G_star``: 100·ln(|G*|sim/|G*|meas) and ``phase``: δsim − δmeas (°), at the simulated points."""
-        i = ms.sim_index
-        return {"G_star": 100.0 * np.log(np.asarray(result["G_star_Pa"], float) / ms.G_star_Pa[i]),
-                "phase": np.asarray(result["phase_deg"], float) - ms.phase_deg[i]}
-
-    def residuals(self, ms, result, scales):
-        parts = self.residual_parts(ms, result)
-        return np.concatenate([parts[c] / scales[c] for c in self.components])
-
-    def specimen_errors(self, ms, result):
-        i = ms.sim_index
-        Gs = np.asarray(result["G_star_Pa"], float)
-        ds_ = np.asarray(result["phase_deg"], float)
-        rel = 100.0 * (Gs / ms.G_star_Pa[i] - 1.0)
-        dd = ds_ - ms.phase_deg[i]
-        return {"specimen": ms.specimen, "replicate": ms.replicate, "temperature_C": ms.temperature_C,
-                "G_star_pct": float(np.mean(np.abs(rel))), "phase_deg": float(np.mean(np.abs(dd))),
-                "G_star_bias_pct": float(100.0 * np.mean(np.log(Gs / ms.G_star_Pa[i]))),
-                "phase_bias_deg": float(np.mean(dd)),
-                "points": [{"frequency_Hz": float(f), "measured_G_star_Pa": float(gm), "simulated_G_star_Pa": float(g),
-                            "measured_phase_deg": float(pm), "simulated_phase_deg": float(p)}
-                           for f, gm, g, pm, p in zip(ms.frequency_Hz[i], ms.G_star_Pa[i], Gs, ms.phase_deg[i], ds_)]}
-
-    def errors(self, ds, results):
-        """``G_star_pct`` = mean |sim − meas|/meas × 100 and ``phase_deg`` = mean |δsim − δmeas| over every
-        simulated point (the rheology fit's measures)."""
-        per = [self.specimen_errors(ms, r) for ms, r in zip(ds.specimens, results)]
-        rel, dd = [], []
-        for ms, r in zip(ds.specimens, results):
-            i = ms.sim_index
-            rel.extend(np.abs(100.0 * (np.asarray(r["G_star_Pa"], float) / ms.G_star_Pa[i] - 1.0)).tolist())
-            dd.extend(np.abs(np.asarray(r["phase_deg"], float) - ms.phase_deg[i]).tolist())
-        return {"G_star_pct": float(np.mean(rel)), "phase_deg": float(np.mean(dd))}, per
-
-    def noise(self, ds):
-        return dsr_noise(ds)
-
-    def n_units(self, ds):
-        """The ladder's independent units: every simulated point's |G*| and phase. The ITT counts specimens ×
-        components, because a bonded specimen's points share its crack path; a sweep's points share only the
-        specimen's vertical |G*| factor (gap, trimming), which no condition effect fits sweep by sweep, and the Wald
-        and F gates on the sweep-clustered covariance carry it. Counted per sweep × component (12 units on 6
-        sweeps), a ±6 % |G*| trend with ageing at ~1.5 % replicate scatter was never named on 8 seeds (ΔBIC −1.4
-        to −2.7 against the margin −6: the phase component, at its scatter, holds half the units whatever the
-        effect explains)."""
-        return int(sum(ms.sim_index.size for ms in ds.specimens) * len(self.components))
-
-    def matched_start(self, problem, model, theta0, log=None, desc="calibrate"):
-        """The start's moment match: |G*| ∝ the ``stiffness`` factor exactly (every spring and dashpot × s), so
-        one run at θ0 and ln s −= mean ln(|G*|sim/|G*|meas) match the mean log modulus; 2 runs per sweep.
-        Returns (θ, Point at θ, Point at θ0) as :func:`diagnose.dem.fitting.scaling_start` does."""
-        th = np.array(theta0, float)
-        p0 = problem.evaluate(model, [th], desc=f"{desc}: start")[0]
-        problem.start_trail = [{"theta": model.public(th), "rss": p0.rss}]
-        if not p0.ok or "stiffness" not in model.names:
-            return th, p0, p0
-        m = float(np.mean(np.concatenate([self.residual_parts(ms, r)["G_star"]
-                                          for ms, r in zip(problem.ds.specimens, p0.results)]))) / 100.0
-        lo, hi = model.bounds()
-        t = th.copy()
-        t[model.names.index("stiffness")] -= m
-        t = np.clip(t, lo, hi)
-        p1 = problem.evaluate(model, [t], desc=f"{desc}: matched start")[0]
-        problem.start_trail.append({"theta": model.public(t), "rss": p1.rss, "mean_ln_G_ratio": -m})
-        if log:
-            log(f"{desc}: matched start {model.public(t)}: mean ln |G*| ratio {m:+.3f} -> RSS {p1.rss:.4g}")
-        best = p1 if p1.ok and p1.rss < p0.rss else p0
-        return best.theta.copy(), best, p0
-
     def inputs_json(self, ds):
         """What the output JSON says about the inputs: sweeps, simulated frequencies, the DEM specimen(s)."""
-        return {"sweeps": {ms.specimen: {"replicate": ms.replicate, "temperature_C": ms.temperature_C,
-                                         "conditions": ms.conditions, "n_measured": int(ms.frequency_Hz.size),
-                                         "simulated_frequencies_Hz": [float(f) for f in ms.sim_frequencies],
-                                         "measured_strain_pct": ([float(x) for x in np.unique(np.round(ms.strain * 100, 4))
-                                                                  if np.isfinite(x)])}
-                           for ms in ds.specimens},
-                "specimens": {ms.specimen: {"path": ms.spec_path, "content_hash": ms.spec_hash,
-                                            "n_particles": int(ms.spec.n)} for ms in ds.specimens},
+        return {**self.inputs_sweeps(ds),
                 "strain_rule": f"the DEM mastic is linear viscoelastic: every run at strain {_strain():g} "
                                "(dem3d.mastic.DEFAULT_STRAIN, inside the SHRP linear range), whatever the "
                                "measured strain_pct",
                 "frequency_rule": "per sweep, N of its measured frequencies spread evenly in log frequency "
                                   "(--dsr-frequencies, default 5)"}
-
-    def summary(self, error, noise=None):
-        """One line of the error measures (and the scatter)."""
-        s = f"|G*| error {error['G_star_pct']:.2f} %, phase {error['phase_deg']:.2f}°"
-        if noise is not None and noise.available:
-            s += f" (replicate scatter {noise.G_star_pct:.2f} %, {noise.phase_deg:.2f}°)"
-        return s
-
-    def verdict(self, d):
-        from .dsr_report import verdict
-
-        return verdict(d)
-
-    def write_report(self, d, out_dir):
-        from .dsr_report import write_report
-
-        return write_report(d, out_dir)
-
-    def plot_overlay(self, ds, results, path, title):
-        from .dsr_report import plot_overlay
-
-        return plot_overlay(ds, results, path, title)
 
 
 TESTS["dsr"] = DSR
@@ -517,48 +277,9 @@ def make_dsr_set(items, start_params, runner, *, tokens=(), values=None, frequen
                  phase_scatter_deg=0.2, seed=0, path=None):
     """Engine-made "measured" DSR sweeps with a planted model: ``items`` = [(replicate id, {condition: value})];
     each runs the virtual DSR on one lattice cylinder of ``geometry_mm`` with the start parameters changed by the
-    planted model (``tokens``/``values``, fitted units), then its |G*| is multiplied by exp(ε_s + ε_p) — ε_s ~
-    N(0, ``scatter``) per sweep (a specimen's gap or trimming error, the scatter no DEM specimen explains),
-    ε_p ~ N(0, ``point_scatter``) per point — and its phase shifted by N(0, ``phase_scatter_deg``) per point. Writes
-    the contract's measurement CSV to ``path``; returns (rows, truth)."""
-    from asphalt_dem.fileio import atomic_path
-
-    from .fitting import Model
-    from .runner import Job
-
-    values = dict(values or {})
-    conds = sorted({c for _, cd in items for c in cd})
-    ds = DsrDataset("dsr", [MeasuredSweep(r, r, float(temperature_C), np.asarray(frequencies_Hz, float),
-                                          np.ones(len(frequencies_Hz)), np.zeros(len(frequencies_Hz)),
-                                          np.full(len(frequencies_Hz), np.nan), dict(cd), "", [])
-                            for r, cd in items], conds)
-    for ms in ds.specimens:
-        ms.sim_index = np.arange(len(frequencies_Hz))
+    planted model (``tokens``/``values``, fitted units), with the scatter of :func:`diagnose.dem.sweep.make_sweep_set`.
+    Writes the contract's measurement CSV to ``path``; returns (rows, truth)."""
+    ds = placeholder_sweeps(items, frequencies_Hz, temperature_C, MeasuredSweep, DsrDataset, "dsr")
     attach_specimens(ds, None, None, geometry_mm, start_params)
-    model = Model(list(tokens), ds)
-    theta = np.array([values.get(n, p.null) for n, p in zip(model.names, model.params)], float)
-    test = DSR()
-    jobs = [Job(ms.spec, ms.spec_hash, model.resolved(start_params, theta, ms.conditions), test.settings(ms), "dsr")
-            for ms in ds.specimens]
-    res = runner.run(jobs, desc="make dsr set")
-    bad = [(ms.replicate, r.get("reason")) for ms, r in zip(ds.specimens, res) if r.get("status") != "ok"]
-    if bad:
-        raise RuntimeError(f"planted runs refused: {bad}")
-    rng = np.random.default_rng(seed)
-    rows, eps = [], {}
-    for ms, r in zip(ds.specimens, res):
-        e = float(rng.normal(0.0, scatter)) if scatter > 0 else 0.0
-        eps[ms.replicate] = e
-        for f, G, d in zip(r["frequency_Hz"], r["G_star_Pa"], r["phase_deg"]):
-            ep = float(rng.normal(0.0, point_scatter)) if point_scatter > 0 else 0.0
-            dp = float(rng.normal(0.0, phase_scatter_deg)) if phase_scatter_deg > 0 else 0.0
-            rows.append({"test": "dsr", "specimen": ms.replicate, **{c: ms.conditions[c] for c in conds},
-                         "temperature_C": float(temperature_C), "frequency_Hz": float(f),
-                         "G_star_Pa": float(G) * math.exp(e + ep), "phase_deg": min(max(float(d) + dp, 0.0), 90.0)})
-    if path is not None:
-        cols = ["test", "specimen", *conds, "temperature_C", "frequency_Hz", "G_star_Pa", "phase_deg"]
-        with atomic_path(path) as tmp, open(tmp, "w") as fh:
-            fh.write(",".join(cols) + "\n")
-            for row in rows:
-                fh.write(",".join(str(row[c]) if isinstance(row[c], str) else f"{row[c]:.10g}" for c in cols) + "\n")
-    return rows, {"tokens": list(tokens), "values": values, "specimen_scatter": eps}
+    return make_sweep_set(DSR(), ds, start_params, runner, tokens=tokens, values=values, scatter=scatter,
+                          point_scatter=point_scatter, phase_scatter_deg=phase_scatter_deg, seed=seed, path=path)

@@ -22,7 +22,8 @@ parameter set), ``matched_start`` (the calibration's first moment match), ``inpu
 
 :data:`TESTS` registers them by name (``--dem NAME``); :class:`ITT` is the indirect tensile test. A virtual
 DSR or dynamic-modulus test plugs in by implementing the same six methods on a frequency sweep:
-:class:`diagnose.dem.dsr.DSR` (``--dem dsr``) does.
+:class:`diagnose.dem.dsr.DSR` (``--dem dsr``) and :class:`diagnose.dem.dynmod.DynMod` (``--dem dynmod``) do, on the
+sweep tests' shared pieces (:mod:`diagnose.dem.sweep`).
 
 ITT geometry (lab ↔ DEM): the DEM specimen's diameter D_dem may differ from the lab's D_lab. The run is made
 on the DEM specimen at the lab's thickness, at the lab's *strain* rate (plate speed × D_dem / D_lab), and
@@ -631,6 +632,13 @@ except ImportError:  # pragma: no cover - dsr.py is being imported first
     pass
 else:
     TESTS["dsr"] = DSR
+# the virtual dynamic-modulus test (diagnose/dem/dynmod.py), the same way
+try:
+    from .dynmod import DynMod  # noqa: E402
+except ImportError:  # pragma: no cover - dynmod.py is being imported first
+    pass
+else:
+    TESTS["dynmod"] = DynMod
 
 
 def get_test(name, **kw):

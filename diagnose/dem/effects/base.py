@@ -1,9 +1,10 @@
 """The base factors of the DEM calibrations and diagnoses: ``stiffness`` and ``strength`` (ITT), ``stiffness``
 and ``viscosity`` (the virtual DSR, :mod:`.viscosity`).
 
-On a dem3d mastic parameter set (the virtual DSR's P.json) ``stiffness`` multiplies every macroscopic spring and
-dashpot of the binder (:func:`~diagnose.dem.effects.scale_macro`): |G*| × the factor at every frequency, the phase
-unchanged."""
+On a dem3d mastic parameter set (the virtual DSR's or the dynamic-modulus test's P.json) ``stiffness`` multiplies
+every macroscopic spring and dashpot of the binder or mastic (:func:`~diagnose.dem.effects.scale_macro`): the mastic's
+modulus × the factor at every frequency, its phase unchanged (a mixture's |E*| rises by a little less: its elastic
+aggregates are not scaled)."""
 from __future__ import annotations
 
 import math
@@ -20,7 +21,7 @@ class Stiffness(Effect):
     signature = "displacement at peak and initial slope off, at every condition alike"
     verdict = "the mortar's stiffness sets the pre-peak slope and the displacement at peak"
     PARAMS = (Param("stiffness", 0.0, math.log(1e-3), math.log(1e3), 0.1),)
-    tests = ("itt", "dsr")
+    tests = ("itt", "dsr", "dynmod")
     acts_on = "the mortar's (mastic's) springs and dashpots"
 
     def apply(self, params, values, conditions):

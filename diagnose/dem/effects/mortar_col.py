@@ -1,8 +1,9 @@
 """``mortar:COL`` — the mortar's Burgers stiffness, viscosity and the strength of every mortar-bearing bond
 change with a numeric condition COL as exp(a·x), exp(b·x), exp(c·x), x = COL − mean(COL).
 
-On the virtual DSR (a dem3d mastic P.json) it has a and b only — the binder's springs × exp(a·x), dashpots
-× exp(b·x): a small-strain sweep loads no bond, so a strength parameter would have no column."""
+On the virtual DSR and the virtual dynamic-modulus test (a dem3d mastic P.json) it has a and b only — the mastic's
+springs × exp(a·x), dashpots × exp(b·x): a small-strain sweep loads no bond, so a strength parameter would have no
+column."""
 from __future__ import annotations
 
 import math
@@ -23,16 +24,20 @@ class MortarCol(ColumnEffect):
     # peak, the jitteriest component (38 % run jitter), and scored it p = 0.82
     # (the virtual DSR's components: |G*| and phase, both moved by an ageing trend; a test's condition-level check
     # keeps the kinds it has)
-    kinds = ("pre_peak", "peak_load", "displacement_at_peak", "G_star", "phase")
-    tests = ("itt", "dsr")
+    kinds = ("pre_peak", "peak_load", "displacement_at_peak", "G_star", "E_star", "phase")
+    tests = ("itt", "dsr", "dynmod")
     acts_on = "the mortar's springs, dashpots and bond strengths"
     verdict = "the mortar's stiffness, viscosity and strength change with COL"
     # (bounds and steps per unit of COL: ColumnEffect.params)
     PARAMS = (Param("mortar_COL_a"), Param("mortar_COL_b"), Param("mortar_COL_c"))
 
+    #: the virtual tests that load no bond: there the effect has a and b only
+    NO_BONDS = ("dsr", "dynmod")
+
     @property
     def dsr(self):
-        return getattr(self, "_dataset_test", None) == "dsr"
+        """True on a sweep test (``NO_BONDS``: the DSR, the dynamic modulus), which has no strength parameter."""
+        return getattr(self, "_dataset_test", None) in self.NO_BONDS
 
     def __init__(self, column=None, dataset=None):
         super().__init__(column, dataset)
