@@ -25,7 +25,7 @@
   ``G_star_pct`` = the contract's mean |sim − meas|/meas × 100 on |E*|, also written ``E_star_pct``, and
   ``phase_deg``).
 * **Bad input**: an |E*| above the start's aggregate modulus (a mixture cannot be stiffer than its stone: the
-  column is in kPa or Pa), or a file whose largest |E*| is below 1 MPa (in GPa), is refused before any run.
+  column is in kPa or Pa), or a file whose largest |E*| is below 50 MPa (in GPa), is refused before any run.
 
 A dynmod run is deterministic and smooth in its parameters (linear viscoelastic contacts, no bond breaks): no jitter
 probe, Levenberg–Marquardt calibration from a matched start (secant steps on the mean log |E*|: |E*| ∝ s^k, k ≈ 0.9).
@@ -59,8 +59,9 @@ MIN_SCALE = {"E_star": 0.3, "phase": 0.05}
 #: the drive (dem3d.dynmod.run's defaults): loading at ω/ω1 = 0.2 of the first axial mode, 3 cycles
 OMEGA_RATIO = 0.2
 N_CYCLES = 3
-#: a file whose largest |E*| is below this (MPa) is in GPa: no asphalt mixture in a dynamic-modulus test is this soft
-MIN_PLAUSIBLE_MPA = 1.0
+#: a file whose largest |E*| is below this (MPa) is in GPa: a mixture's stiffest point (its highest frequency, lowest
+#: temperature) is hundreds of MPa even at 54 °C, while in GPa no mixture reaches 50 (40 GPa is a cold, fast extreme)
+MIN_PLAUSIBLE_MPA = 50.0
 
 
 @dataclass
@@ -115,8 +116,8 @@ def check_units(ds, params=None):
                          path=top.source, field=f"row {top.rows[k]}, column E_star_MPa",
                          fix=f"divide the column by {div} (E_star_MPa is in MPa: asphalt mixtures 10–40,000 MPa)")
     if vmax < MIN_PLAUSIBLE_MPA:
-        raise InputError(f"the largest |E*| of the file is {vmax:.4g} MPa, softer than any asphalt mixture in a "
-                         "dynamic-modulus test — the column is evidently in GPa", path=top.source,
+        raise InputError(f"the largest |E*| of the file is {vmax:.4g} MPa, below any asphalt mixture's stiffest "
+                         f"point in a dynamic-modulus test ({MIN_PLAUSIBLE_MPA:g} MPa) — the column is evidently in GPa", path=top.source,
                          field=f"row {top.rows[k]}, column E_star_MPa",
                          fix="multiply the column by 1000 (E_star_MPa is in MPa: asphalt mixtures 10–40,000 MPa)")
 

@@ -155,7 +155,8 @@ def not_applicable(eff, dataset):
     test = getattr(dataset, "test", None)
     if test is not None and test not in eff.tests:
         what = f" it acts on {eff.acts_on}, which" if eff.acts_on else " it acts on what"
-        return (f"does not apply to --dem {test}:{what} the virtual {test.upper()} does not load "
+        named = {"dsr": "the virtual DSR", "dynmod": "the virtual dynamic-modulus test"}.get(test, f"the {test.upper()}")
+        return (f"does not apply to --dem {test}:{what} {named} does not load "
                 f"(it acts in {', '.join(eff.tests)})")
     return eff.needs(dataset)
 
