@@ -28,11 +28,11 @@ def add_arguments(p):
                         "dem2d), dsr (measured DSR sweeps of the mastic/binder, the dem3d virtual DSR) or dynmod "
                         "(measured |E*| sweeps of a mixture, the dem3d tension-compression prism)")
     g.add_argument("--specimens", metavar="DIR", help="--dem: folder with DIR/SPECIMEN.npz of every measured specimen "
-                   "(--dem dsr: dem3d specimens, optional)")
-    g.add_argument("--params", metavar="START.json", help="--dem: start parameter set (dem2d JSON; --dem dsr: a dem3d "
-                   "mastic P.json or an asphalt-dem fit JSON)")
-    g.add_argument("--preset", help="--dem: start from a named preset instead (default sheng2020; --dem dsr: a dem3d "
-                   "preset, default dsr-example)")
+                   "(--dem dsr/dynmod: dem3d specimens, optional)")
+    g.add_argument("--params", metavar="START.json", help="--dem: start parameter set (dem2d JSON; --dem dsr/dynmod: a "
+                   "dem3d mastic P.json or an asphalt-dem fit JSON)")
+    g.add_argument("--preset", help="--dem: start from a named preset instead (default sheng2020; --dem dsr/dynmod: a "
+                   "dem3d preset, default dsr-example / dynmod-example)")
     g.add_argument("--scheduler", metavar="ADDRESS", help="--dem: Dask scheduler address (default: a LocalCluster)")
     g.add_argument("--workers", type=int, default=None, help="--dem: LocalCluster workers (default: the cores)")
     g.add_argument("--cache", metavar="DIR", help="--dem: run cache (default: .dem-cache beside the output JSON)")
