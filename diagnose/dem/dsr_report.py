@@ -19,7 +19,7 @@ from asphalt_dem.replicates import AT_SCATTER
 
 from . import effects as E
 from .report import _group_label, _plt
-from .verdict import condition_trends
+from .verdict import condition_trends, drop_sentences
 
 
 def plot_overlay(ds, results, path, title="virtual DSR (lines) vs measured sweeps (markers)"):
@@ -155,7 +155,7 @@ def verdict(d):
         parts.append(f"No effect of the library earns its parameters{why}: the calibrated mastic explains these "
                      "sweeps as far as they can show.")
     else:
-        for i, tok in enumerate(d.missing):
+        for i, tok in [(i, s.accepted) for i, s in enumerate(d.steps[:-1]) if s.accepted]:
             st = d.steps[i + 1]
             eff = E.make(tok, d.dataset)
             text = (getattr(eff, "verdict_text", None) or eff.verdict or eff.meaning).replace("COL", eff.column or "")
@@ -165,6 +165,7 @@ def verdict(d):
             parts.append(f"Step {i + 1}: {tok} — {text} (" + ", ".join(f"{k} = {v:.3g}" for k, v in vals.items())
                          + f" per unit {eff.column or ''}); the error falls to {_err(st.error)} (BIC "
                          f"{st.bic - d.steps[i].bic:+.0f}{ft}).")
+            parts.extend(drop_sentences(d.steps[i], tok))
         rej = sN.rejected
         extra = f" (closest: {rej['effect']} — {rej['reason']})" if rej and rej.get("effect") else ""
         parts.append(f"After that no further effect earns its parameters{extra}; the final model is {sN.model}.")

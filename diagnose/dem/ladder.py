@@ -85,6 +85,7 @@ class DemStep(Step):
     discrimination: str = ""
     resolution: dict = field(default_factory=dict)  # per component: the fit's RMS / the runs' jitter
     screening: dict = field(default_factory=dict)  # how the candidates were scored (base columns, refit rule)
+    drop_tests: list = field(default_factory=list)  # backward elimination after this step's effect (backward_check)
 
     @property
     def ladder_bic(self):
@@ -105,7 +106,7 @@ class DemStep(Step):
                 "stderr": dict(zip(self.fit.model.names, map(float, pub))),
                 "candidates": self.candidates, "skipped": self.skipped, "accepted": self.accepted,
                 "tie": self.tie, "discrimination": self.discrimination, "resolution": self.resolution,
-                "screening": self.screening, "rejected": self.rejected, "iterations": self.fit.iterations,
+                "screening": self.screening, "drop_tests": self.drop_tests, "rejected": self.rejected, "iterations": self.fit.iterations,
                 "wall_s": round(self.wall_s, 3)}
 
 
@@ -133,8 +134,18 @@ class DemDiagnosis:
     def start_model(self):
         return self.steps[0].model
 
-    # the ladder's reading is the rheology diagnose's: the accepted effects, the last step's model and error
-    missing = _RheologyDiagnosis.missing
+    @property
+    def missing(self):
+        """The accepted effects still in the final model, in the order accepted (an effect dropped by the
+        backward check, :func:`backward_check`, is not missing: a later one explains what it had taken)."""
+        dropped = self.dropped
+        return [s.accepted for s in self.steps if s.accepted and s.accepted not in dropped]
+
+    @property
+    def dropped(self):
+        return [r["effect"] for s in self.steps for r in getattr(s, "drop_tests", []) if r.get("dropped")]
+
+    # the ladder's reading is the rheology diagnose's: the last step's model and error
     final_model = _RheologyDiagnosis.final_model
     final_error = _RheologyDiagnosis.final_error
 
@@ -167,6 +178,7 @@ class DemDiagnosis:
             "noise": self.noise.to_json(),
             "steps": [s.to_json() for s in self.steps],
             "missing": self.missing,
+            "dropped": self.dropped,
             "final_model": self.final_model,
             "final_error": self.final_error,
             "final_factors": self.steps[-1].fit.model.public(self.steps[-1].fit.theta),
@@ -593,6 +605,113 @@ def condition_level_accepts(ci):
             and ci.get("delta_bic") is not None and ci["delta_bic"] < 0)
 
 
+def drop_gates(full_rss, red_rss, k_full, k_red, ne, cl=None):
+    """The gates that keep an earlier effect once a later one is in the model (``backward_check``): the same
+    gates that accepted it, now between the model with it (``full``) and the model refitted without it
+    (``red``). Pooled: the ladder BIC falls by more than ``BIC_MARGIN`` with it and the F test of the residual it
+    removes against the residual that remains gives p < ``F_ALPHA``. Condition level (``cl``: its kind-level
+    residuals ``rss_full``, ``rss_red`` in units of the within-condition scatter, ``n``, ``dfw``): the same
+    levels there, and the pooled BIC falls. Returns (kept, {numbers})."""
+    from ..ranking import BIC_MARGIN
+
+    dk = max(k_full - k_red, 1)
+    dbic = ladder_bic(full_rss, k_full, ne) - ladder_bic(red_rss, k_red, ne)
+    F = (max(red_rss - full_rss, 0.0) / dk) / max(full_rss / max(ne - k_full, 1), 1e-300)
+    p = float(stats.f.sf(F, dk, max(ne - k_full, 1)))
+    out = {"delta_bic": float(dbic), "F": float(F), "F_p": p}
+    kept = dbic < -BIC_MARGIN and p < F_ALPHA
+    if cl is not None:
+        n, dfw = cl["n"], cl["dfw"]
+        Fc = max(cl["rss_red"] - cl["rss_full"], 0.0) / dk
+        pc = float(stats.f.sf(Fc, dk, dfw))
+        dbc = float(n * math.log(max(cl["rss_full"], 1e-300) / max(cl["rss_red"], 1e-300)) + dk * math.log(n))
+        out["condition_level"] = {"kinds": list(cl["kinds"]), "F": float(Fc), "p": pc, "delta_bic": dbc,
+                                  "rss_with": float(cl["rss_full"]), "rss_without": float(cl["rss_red"])}
+        kept = kept or (dbc < -BIC_MARGIN and pc < F_ALPHA and dbic < 0)
+    return kept, out
+
+
+def _cl_pair(prob, rows, cl, r_full, r_red):
+    """The kind-level residuals of two fits on a condition-level test's kinds, both scaled by the
+    within-condition scatter of the larger model's (as :func:`refit_condition_level`): the ``cl`` argument of
+    :func:`drop_gates`."""
+    a_full = _kind_means(rows, cl["kinds"], r_full[:, None])[:, 0]
+    a_red = _kind_means(rows, cl["kinds"], r_red[:, None])[:, 0]
+    w = _within(prob, cl, a_full)
+    return {"kinds": cl["kinds"], "rss_full": float(np.sum((a_full * w) ** 2)),
+            "rss_red": float(np.sum((a_red * w) ** 2)), "n": a_full.size, "dfw": cl["df"][1]}
+
+
+def backward_check(prob, fit, earlier, cl_of, *, max_iter=MAX_ITER, log=None):
+    """Backward elimination after a later effect is accepted: each effect accepted at an earlier step is refitted
+    *out* of the current model (the other parameters from the current fit, the base factors re-matched by the
+    profile scan, then Levenberg–Marquardt), and kept only if the model with it still passes the gates that
+    accepted it (:func:`drop_gates`, on the pooled units and — for an effect tested at the condition level — on
+    its condition-level kinds). Forward selection alone keeps a first effect that took, on the data it saw, the
+    pattern of one it had not yet been offered: measured on the hidden bench's friction × 4 set, interface:rap
+    (0.50) was named at step 1 — sheng2020's friction is a RAP table, so a friction factor raises the low-RAP
+    peaks most, as a weaker RAP interface lowers the high-RAP ones — and friction (× 2.48) at step 2.
+
+    Returns (fit, [test rows]); the fit is the reduced one where an effect is dropped (one at a time, the
+    weakest first, then the rest tested again against it)."""
+    from ..ranking import BIC_MARGIN
+
+    tests = []
+    rows = _kind_rows(prob, fit.point.results)
+    ne = n_eff(prob)
+    while True:
+        cands = [e for e in earlier if e in fit.model.tokens]
+        if not cands:
+            return fit, tests
+        trial = []
+        for e in cands:
+            toks = [t for t in fit.model.tokens if t != e]
+            m_red = prob.model(toks)
+            keep = [j for j, nm in enumerate(fit.model.names) if nm in set(m_red.names)]
+            th = fit.theta[keep]
+            lo, hi = m_red.bounds()
+            th = np.clip(th, lo, hi)
+            held, prof = profile_scan(prob, m_red, [th], desc=f"drop -{e}")
+            p0 = min((q for q in prof + held if q.ok), key=lambda q: q.rss, default=None)
+            if p0 is None:
+                tests.append({"effect": e, "dropped": False, "reason": "the model without it is refused"})
+                continue
+            try:
+                red = levenberg_marquardt(prob, m_red, p0.theta, start=p0, J0=fit.J[:, keep], max_iter=max_iter,
+                                          log=log, desc=f"drop -{e}", broyden=True)
+            except Exception as ex:  # noqa: BLE001 - reported; the effect stays
+                tests.append({"effect": e, "dropped": False, "reason": f"refit without it failed: {ex}"})
+                continue
+            cl = cl_of.get(e)
+            pair = (_cl_pair(prob, rows, cl, fit.point.r, red.point.r)
+                    if cl is not None and red.point.r.size == fit.point.r.size else None)
+            kept, nums = drop_gates(fit.rss, red.rss, fit.k, red.k, ne, pair)
+            row = {"effect": e, "dropped": not kept, "without": red.model.string,
+                   "factors_without": red.model.public(red.theta), "error_without": prob.errors(red.point.results)[0],
+                   **nums}
+            cl_txt = (f"; condition level BIC {nums['condition_level']['delta_bic']:+.1f}, p = "
+                      f"{nums['condition_level']['p']:.2g}" if pair else "")
+            row["reason"] = ((f"with {e} the model still passes its gates" if kept else
+                              f"the later effects explain what {e} had taken") +
+                             f" (with it: BIC {nums['delta_bic']:+.1f} against the margin -{BIC_MARGIN:g}, F p = "
+                             f"{nums['F_p']:.2g}{cl_txt})")
+            trial.append((row, red))
+            tests.append(row)
+            if log:
+                log(f"drop test -{e}: {'dropped' if not kept else 'kept'} (BIC with it {nums['delta_bic']:+.1f})")
+        out = [(r, red) for r, red in trial if r["dropped"]]
+        if not out:
+            return fit, tests
+        row, red = max(out, key=lambda x: x[0]["delta_bic"])  # the weakest first
+        for r, _ in out:
+            if r is not row:
+                r["dropped"] = False
+                r["reason"] += f" — not dropped: {row['effect']} was dropped first and the rest tested again"
+        fit = refresh_jacobian(prob, red, desc=f"-{row['effect']}: Jacobian")
+        rows = _kind_rows(prob, fit.point.results)
+        earlier = [e for e in earlier if e != row["effect"]]
+
+
 def _with_twins(prob, fit, sc, at_res, cand, refits, log=None):
     """The refits with every twin-profile test (:func:`diagnose.dem.twins.twin_refits`) in place of the same
     candidate's Levenberg–Marquardt refit (kept in its JSON row as ``lm_refit``). Not run where a refit already
@@ -622,9 +741,11 @@ def _gn_rss(J, r):
     return float(e @ e)
 
 
-def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), max_iter=MAX_ITER, log=None):
+def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), max_iter=MAX_ITER, log=None,
+               backward=True):
     steps = []
     fit = base_fit
+    accepted, cl_of = [], {}  # the effects in the model, in the order accepted; their condition-level tests
     t0 = time.perf_counter()
     for _ in range(max_steps + 1):
         step = _step(prob, fit, t0)
@@ -855,6 +976,14 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
         for x in tied[1:]:
             cand[x[0]]["tie_with" if not discr else "told_apart_from"] = chosen[0]
         fit = chosen[1]
+        accepted.append(chosen[0])
+        cl_of[chosen[0]] = sc[chosen[0]].get("cl_gate")
+        if len(accepted) >= 2 and backward:
+            fit, step.drop_tests = backward_check(prob, fit, accepted[:-1], cl_of, max_iter=max_iter, log=log)
+            for r in step.drop_tests:
+                if r["dropped"]:
+                    accepted.remove(r["effect"])
+                    exclude = tuple(exclude) + (r["effect"],)  # not offered again
         t0 = time.perf_counter()
     return steps
 

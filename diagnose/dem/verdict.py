@@ -54,6 +54,13 @@ def _pattern(d):
     return out
 
 
+def drop_sentences(step, tok):
+    """The backward check after ``tok`` was accepted at ``step`` (ladder.backward_check), one sentence per test."""
+    return [f"With {tok} in the model, {r['effect']} was refitted out: "
+            + (f"dropped — {r['reason']}; the model is now {r['without']}." if r["dropped"] else f"kept — {r['reason']}.")
+            for r in getattr(step, "drop_tests", [])]
+
+
 def verdict(d):
     s0, sN = d.steps[0], d.steps[-1]
     nz = d.noise
@@ -84,7 +91,7 @@ def verdict(d):
             parts.append(f"No effect of the library earns its parameters{why}: the calibrated base explains these "
                          "curves as far as they can show.")
     else:
-        for i, tok in enumerate(d.missing):
+        for i, tok in [(i, s.accepted) for i, s in enumerate(d.steps[:-1]) if s.accepted]:
             st = d.steps[i + 1]
             eff = E.make(tok, d.dataset)
             col = eff.column or ""
@@ -103,6 +110,7 @@ def verdict(d):
                          f"the error falls to {_err(st.error)} (BIC {st.bic - d.steps[i].bic:+.0f}{ft}){t}.")
             if c.get("accepted_on"):
                 parts.append(f"It was accepted on {c['accepted_on']}.")
+            parts.extend(drop_sentences(d.steps[i], tok))
             if d.steps[i].discrimination:
                 parts.append(d.steps[i].discrimination + ".")
             elif rivals:

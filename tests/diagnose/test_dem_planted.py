@@ -41,11 +41,18 @@ def test_calibration_recovers_other_planted_factors(cal2_set, spec_dir, start, r
     print(f"recovery z (SE units): {zs}; factors {j['factors']} +- {j['stderr']}")
 
 
-def test_diagnose_names_planted_interface_rap(rap_set, spec_dir, start, runner, tmp_path):
-    from diagnose.dem import diagnose_dem, write_report
+@pytest.fixture(scope="module")
+def rap_diagnosis(rap_set, spec_dir, start, runner):
+    from diagnose.dem import diagnose_dem
 
     # one step: the planted effect is the first one named (a second step would score the rest again)
-    d = diagnose_dem(rap_set, spec_dir, params=start, runner=runner, max_steps=1)
+    return diagnose_dem(rap_set, spec_dir, params=start, runner=runner, max_steps=1)
+
+
+def test_diagnose_names_planted_interface_rap(rap_diagnosis, tmp_path):
+    from diagnose.dem import write_report
+
+    d = rap_diagnosis
     j = d.to_json()
     assert j["missing"] == ["interface:rap"], j["verdict"]
     f = j["final_factors"]["rap_mortar_strength"]
@@ -56,3 +63,35 @@ def test_diagnose_names_planted_interface_rap(rap_set, spec_dir, start, runner, 
                                        "verdict.md"}
 
 
+
+
+def test_backward_check_drops_an_unplanted_effect_and_keeps_the_planted_one(rap_diagnosis):
+    """The backward check (ladder.backward_check) on engine-made curves with interface:rap planted: in a model
+    fitted with interface:rap and friction, friction (not planted) is refitted out and dropped — the model
+    without it passes — and interface:rap is kept: the model without it (friction refitted in its place) fails
+    the gates that accepted it."""
+    import numpy as np
+
+    from diagnose.dem.fitting import Point, levenberg_marquardt
+    from diagnose.dem.ladder import backward_check
+
+    d = rap_diagnosis
+    prob, f1 = d.problem, d.steps[-1].fit
+    assert f1.model.tokens == ["stiffness", "strength", "interface:rap"]
+    m = prob.model(f1.model.tokens + ["friction"])
+    th = np.concatenate([f1.theta, m.null()[f1.k:]])
+    # friction's column at the fit (one run per specimen), the rest of the Jacobian the fit's own
+    h = m.params[-1].step
+    col = prob.evaluate(m, [th + np.eye(len(th))[-1] * h], desc="friction column")[0]
+    J0 = np.column_stack([f1.J, (col.r - f1.point.r) / h])
+    # friction at its null runs the fit's own parameter sets: the same runs
+    p0 = Point(th, f1.point.r, f1.point.results, [])
+    full = levenberg_marquardt(prob, m, th, start=p0, J0=J0, max_iter=2, broyden=True, desc="+friction")
+    fit, rows = backward_check(prob, full, ["friction"], {}, max_iter=2)
+    assert rows[0]["dropped"], rows[0]["reason"]
+    assert fit.model.tokens == f1.model.tokens
+    assert 0.25 < fit.model.public(fit.theta)["rap_mortar_strength"] < 0.6  # planted 0.4
+    fit2, rows2 = backward_check(prob, full, ["interface:rap"], {}, max_iter=2)
+    assert not rows2[0]["dropped"], rows2[0]["reason"]
+    print(f"friction: {rows[0]['reason']}; interface:rap: {rows2[0]['reason']}")
+    assert fit2 is full and rows2[0]["delta_bic"] < -20

@@ -6,6 +6,7 @@ and the displacements at peak
 and post peak are the measured ones (a scaled curve falls to its own fractions at the same displacements)."""
 from __future__ import annotations
 
+import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -97,6 +98,37 @@ def test_condition_level_route_needs_both_levels_and_a_pooled_fall():
     assert not condition_level_accepts({**ok, "condition_level_refit": {"delta_bic": -50.0, "p": F_ALPHA * 2}})
     assert not condition_level_accepts({**ok, "condition_level_refit": {"p": 1e-9}})  # a twin test: no BIC of its own
     assert not condition_level_accepts({"delta_bic": -1.0})
+
+
+def test_drop_gates_in_closed_form():
+    """The backward check keeps an earlier effect only if the model with it still passes the gates that accepted
+    it, against the model refitted without it: ΔBIC = n ln(RSS_with / RSS_without) + Δk ln n below −BIC_MARGIN and
+    F = ΔRSS/Δk / (RSS_with / (n − k)) at p < F_ALPHA; or the same levels at the condition level, with a pooled
+    fall."""
+    from scipy import stats
+
+    from diagnose.dem.ladder import drop_gates
+    from diagnose.ranking import BIC_MARGIN, F_ALPHA
+
+    n, k_with, k_without = 48, 4, 3
+    # the RSS ratio at which the pooled ΔBIC sits exactly at the margin
+    ratio = math.exp((-BIC_MARGIN - math.log(n)) / n)
+    kept, nums = drop_gates(70.0, 100.0, k_with, k_without, n)
+    assert kept and nums["delta_bic"] == pytest.approx(n * math.log(0.7) + math.log(n))
+    F = 30.0 / (70.0 / (n - k_with))
+    assert nums["F"] == pytest.approx(F) and nums["F_p"] == pytest.approx(stats.f.sf(F, 1, n - k_with))
+    assert nums["F_p"] < F_ALPHA
+    # past the BIC margin but not the F test (p = 0.0017 ≥ 0.001): dropped
+    kept, nums = drop_gates(100.0 * ratio * 0.98, 100.0, k_with, k_without, n)
+    assert not kept and nums["delta_bic"] < -BIC_MARGIN and nums["F_p"] > F_ALPHA
+    kept, nums = drop_gates(100.0 * ratio * 1.02, 100.0, k_with, k_without, n)
+    assert not kept and -BIC_MARGIN < nums["delta_bic"] < 0  # a fall, but not past the margin: dropped
+    # the condition-level route keeps it where the pooled gates do not, when the pooled BIC still falls
+    cl = {"kinds": ["peak_load"], "rss_full": 2.0, "rss_red": 40.0, "n": 12, "dfw": 8}
+    kept, nums = drop_gates(100.0 * ratio * 1.02, 100.0, k_with, k_without, n, cl)
+    assert kept and nums["condition_level"]["delta_bic"] < -BIC_MARGIN and nums["condition_level"]["p"] < F_ALPHA
+    assert not drop_gates(100.5, 100.0, k_with, k_without, n, cl)[0]  # the pooled fit is worse with it
+    assert not drop_gates(100.0 * ratio * 1.02, 100.0, k_with, k_without, n, {**cl, "rss_full": 30.0})[0]
 
 
 def test_rise_reading_of_a_curve_with_a_seating_load_and_of_a_run_that_never_loads():
