@@ -79,25 +79,42 @@ STRONG = {
 ALL_SETS = {**SETS, **STRONG}
 
 
+def null_sets(n):
+    """``--nulls N``: N more null sets of each design (nothing planted), each on its own specimens (seeds offset by
+    1000 × K), base factors drawn in 0.7-1.4 and scatter in 2-3 % from seed K: the false-name rate of the
+    ladder's gates, where the matrix has one null set per design."""
+    import numpy as np
+
+    out = {}
+    for k in range(1, n + 1):
+        rng = np.random.default_rng(4000 + k)
+        for design in ("rap", "ageing"):
+            fs, ft = (float(x) for x in np.round(rng.uniform(0.7, 1.4, 2), 2))
+            out[f"null-{design}-s{k}"] = (design, [], {}, (fs, ft), float(np.round(rng.uniform(0.02, 0.03), 3)),
+                                          4000 + 10 * k + (design == "ageing"), 1000 * k)
+    return out
+
+
 def expected(name):
     return list(ALL_SETS[name][1])
 
 
-def items_for(design):
-    """[(specimen id, Specimen, conditions)]: 4 conditions × 3 replicates, seeds distinct from the tests'."""
+def items_for(design, offset=0):
+    """[(specimen id, Specimen, conditions)]: 4 conditions × 3 replicates, seeds distinct from the tests' (and
+    ``offset`` added: other sections of the same design)."""
     from dem2d.fixture import make_disc_specimen
 
     out = []
     if design == "rap":
         for rap in RAP:
             for k in range(3):
-                out.append((f"r{rap:g}-{k}", make_disc_specimen(22.0, 0.5, rap_pct=rap, seed=700 + int(rap) + k,
+                out.append((f"r{rap:g}-{k}", make_disc_specimen(22.0, 0.5, rap_pct=rap, seed=700 + offset + int(rap) + k,
                                                                grain_mm=(1.5, 3.5), thickness_mm=50),
                             {"rap_pct": rap}))
     elif design == "ageing":
         for i, age in enumerate(AGE):
             for k in range(3):
-                out.append((f"a{age:g}-{k}", make_disc_specimen(22.0, 0.5, rap_pct=25.0, seed=800 + 10 * i + k,
+                out.append((f"a{age:g}-{k}", make_disc_specimen(22.0, 0.5, rap_pct=25.0, seed=800 + offset + 10 * i + k,
                                                                grain_mm=(1.5, 3.5), thickness_mm=50),
                             {"ageing_h": age}))
     else:
@@ -110,11 +127,11 @@ def make_set(name, out_dir, runner, start):
     from diagnose.dem import make_itt_set
     from imaging.specimen_io import save_specimen
 
-    design, toks, vals, (fs, ft), scatter, seed = ALL_SETS[name]
+    design, toks, vals, (fs, ft), scatter, seed, *off = ALL_SETS[name]
     d = Path(out_dir) / name.replace(":", "_")
     spec_dir = d / "specimens"
     spec_dir.mkdir(parents=True, exist_ok=True)
-    items = items_for(design)
+    items = items_for(design, *off)
     for sid, sp, _ in items:
         p = spec_dir / f"{sid}.npz"
         if not p.exists():
@@ -177,17 +194,23 @@ def main():
     ap.add_argument("--only", help="comma-separated set names (default: all); --list shows them")
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--strong", action="store_true", help="the larger plantings (STRONG) instead of the matrix")
+    ap.add_argument("--nulls", type=int, default=0, metavar="N",
+                    help="N more null sets per design on other sections (the false-name rate); with --only-nulls alone")
+    ap.add_argument("--only-nulls", action="store_true", help="run only the --nulls sets")
     ap.add_argument("--json", help="write the rows here")
     ap.add_argument("--out", default=os.path.join(tempfile.gettempdir(), "asphalt-dem-hidden"),
                     help="specimens, curves, run cache and per-set JSON (kept: reruns are free)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args()
+    ALL_SETS.update(null_sets(a.nulls))
     if a.list:
         for k, v in ALL_SETS.items():
             print(f"{k:<24} design {v[0]:<7} planted {v[1] or '(none)'} {v[2]} base {v[3]} scatter {v[4]}")
         return 0
     names = list(STRONG if a.strong else SETS) if not a.only else [x.strip() for x in a.only.split(",") if x.strip()]
+    nulls = [k for k in ALL_SETS if k.startswith("null-") and k.rsplit("-", 1)[-1].startswith("s")]
+    names = nulls if a.only_nulls else names + [k for k in nulls if k not in names]
     for n in names:
         if n not in ALL_SETS:
             print(f"unknown set {n!r}; known: {', '.join(ALL_SETS)}", file=sys.stderr)

@@ -95,3 +95,31 @@ def test_backward_check_drops_an_unplanted_effect_and_keeps_the_planted_one(rap_
     assert not rows2[0]["dropped"], rows2[0]["reason"]
     print(f"friction: {rows[0]['reason']}; interface:rap: {rows2[0]['reason']}")
     assert fit2 is full and rows2[0]["delta_bic"] < -20
+
+
+def test_extend_refit_carries_a_refit_that_stopped_short_to_the_planted_value(rap_diagnosis):
+    """ladder.extend_refit on engine-made curves (interface:rap × 0.4 planted): a refit left half way from the
+    null in ln (× 0.63: where the hidden bench's mortar × 3 refit had stopped) is tried at 1.5 × and 2 × its
+    distance from the null, base factors re-matched, and Levenberg–Marquardt goes on from the best: it ends
+    nearer the planted value, with a lower RSS."""
+    import math
+
+    import numpy as np
+
+    from diagnose.dem.fitting import Fit
+    from diagnose.dem.ladder import _kind_rows, extend_refit
+
+    d = rap_diagnosis
+    prob, f1, base = d.problem, d.steps[-1].fit, d.steps[0].fit
+    th = f1.theta.copy()
+    j = f1.model.names.index("rap_mortar_strength")
+    th[j] = math.log(0.4) / 2.0
+    short = prob.evaluate(f1.model, [th], desc="short refit")[0]
+    f_short = Fit(f1.model, short, f1.J.copy(), 1)
+    t, f3, row = extend_refit(prob, base, ("interface:rap", f_short, {"factors": f1.model.public(th)}), {},
+                              _kind_rows(prob, base.point.results), {"interface:rap": {}}, max_iter=2)
+    assert row["extended"]["used"], row["extended"]
+    assert f3.rss < f_short.rss
+    got = f3.model.public(f3.theta)["rap_mortar_strength"]
+    print(f"short {math.exp(th[j]):.3f} (RSS {f_short.rss:.1f}) -> {got:.3f} (RSS {f3.rss:.1f}); planted 0.4")
+    assert abs(math.log(got) - math.log(0.4)) < 0.5 * abs(th[j] - math.log(0.4))
