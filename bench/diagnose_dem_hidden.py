@@ -160,7 +160,8 @@ def run_set(name, out_dir, runner, start, log=None):
     nz = j["noise"]
     fe = j["final_error"]
     row = {"set": name, "design": ALL_SETS[name][0], "planted": exp, "planted_values": truth["values"],
-           "scatter": truth["scatter"], "missing": j["missing"], "ok": j["missing"] == exp,
+           "scatter": truth["scatter"], "missing": j["missing"], "dropped": j.get("dropped", []),
+           "ok": j["missing"] == exp,
            "final_error": fe, "start_error": j["steps"][0]["error"],
            "noise": {k: nz.get(k) for k in ("peak_load_pct", "curve_pct")},
            "final_over_noise": {"peak_load": fe["peak_load_pct"] / nz["peak_load_pct"] if nz.get("peak_load_pct") else None,
@@ -179,7 +180,8 @@ def run_set(name, out_dir, runner, start, log=None):
 def fmt_row(r):
     fo = r["final_over_noise"]
     f = lambda x: "-" if x is None else f"{x:.2f}"  # noqa: E731
-    return (f"| {r['set']} | {', '.join(r['planted']) or '(none)'} | {', '.join(r['missing']) or '[]'} | "
+    drop = f" (dropped {', '.join(r['dropped'])})" if r.get("dropped") else ""
+    return (f"| {r['set']} | {', '.join(r['planted']) or '(none)'} | {', '.join(r['missing']) or '[]'}{drop} | "
             f"{'yes' if r['ok'] else 'NO'} | {r['final_error']['peak_load_pct']:.2f} / {r['noise']['peak_load_pct']:.2f} "
             f"({f(fo['peak_load'])}) | {r['final_error']['curve_pct']:.2f} / {r['noise']['curve_pct']:.2f} "
             f"({f(fo['curve'])}) | {r['runs']} (+{r['cache_hits']} cached) | {r['wall_s']:.0f} |")
@@ -203,13 +205,17 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args()
-    ALL_SETS.update(null_sets(a.nulls))
+    extra = null_sets(a.nulls)
+    ALL_SETS.update(extra)
+    if a.only_nulls and not extra:
+        print("--only-nulls needs --nulls N (N >= 1)", file=sys.stderr)
+        return 2
     if a.list:
         for k, v in ALL_SETS.items():
             print(f"{k:<24} design {v[0]:<7} planted {v[1] or '(none)'} {v[2]} base {v[3]} scatter {v[4]}")
         return 0
     names = list(STRONG if a.strong else SETS) if not a.only else [x.strip() for x in a.only.split(",") if x.strip()]
-    nulls = [k for k in ALL_SETS if k.startswith("null-") and k.rsplit("-", 1)[-1].startswith("s")]
+    nulls = list(extra)
     names = nulls if a.only_nulls else names + [k for k in nulls if k not in names]
     for n in names:
         if n not in ALL_SETS:

@@ -46,11 +46,12 @@ def run_dem(args):
     write_json(args.json, out)
     e0, e = d.steps[0].error, d.final_error
     nz = d.noise
+    dropped = f" (dropped by the backward check: {', '.join(d.dropped)})" if d.dropped else ""
     if hasattr(test, "summary"):
-        print(f"{d.start_model} -> {d.final_model}: missing {d.missing or 'nothing'}; base {test.summary(e0)} -> "
+        print(f"{d.start_model} -> {d.final_model}: missing {d.missing or 'nothing'}{dropped}; base {test.summary(e0)} -> "
               f"final {test.summary(e, nz)}; {runner.stats['runs']} runs, {runner.stats['cache_hits']} from the cache")
         return 0
-    print(f"{d.start_model} -> {d.final_model}: missing {d.missing or 'nothing'}; peak load error "
+    print(f"{d.start_model} -> {d.final_model}: missing {d.missing or 'nothing'}{dropped}; peak load error "
           f"{e0['peak_load_pct']:.2f} -> {e['peak_load_pct']:.2f} %, curve {e0['curve_pct']:.2f} -> {e['curve_pct']:.2f} %"
           + (f" (replicate scatter {nz.peak_load_pct:.2f} %, {nz.curve_pct:.2f} %)" if nz.available else "")
           + f"; {runner.stats['runs']} runs, {runner.stats['cache_hits']} from the cache")

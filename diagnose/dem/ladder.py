@@ -663,6 +663,23 @@ def extend_refit(prob, fit, chosen, info, rows, cand, *, mults=None, max_iter=MA
            "F_p": float(stats.f.sf(F, dk, dof)), "factors": m2.public(f3.theta)}
     if info.get("cl_gate") is not None:
         new["condition_level_refit"] = refit_condition_level(prob, rows, info["cl_gate"], f3.point.r, dk)
+    # the extended point must pass the gates the refit passed: a lower pooled RSS can come with a worse
+    # condition-level residual on the signature's kinds
+    why = None
+    if ci.get("accepted_on"):
+        if not condition_level_accepts(new):
+            why = "its condition-level test no longer passes the route that accepted the refit"
+        else:
+            cl = new["condition_level_refit"]
+            new["accepted_on"] = (f"the condition level: its refit lowers the condition-level residual on "
+                                  f"{', '.join(cl['kinds'])} {cl['rss_cur']:.3g} -> {cl['rss_new']:.3g} (BIC "
+                                  f"{cl['delta_bic']:+.1f}, F p = {cl['p']:.2g}); pooled BIC {new['delta_bic']:+.1f}")
+    elif "condition_level_refit" in ci and not new["condition_level_refit"]["p"] < SIGNATURE_ALPHA:
+        why = "its condition-level residual no longer passes the signature gate"
+    if why:
+        rec.update(used=False, reason=f"the extended point (RSS {f3.rss:.4g}) was set aside: {why}")
+        cand[t]["extended"] = ci["extended"] = rec
+        return chosen
     rec.update(used=True, rss=f3.rss, refit_factors=ci["factors"])
     new["extended"] = rec
     cand[t].update(new)
@@ -697,15 +714,17 @@ def drop_gates(full_rss, red_rss, k_full, k_red, ne, cl=None):
     return kept, out
 
 
-def _cl_pair(prob, rows, cl, r_full, r_red):
-    """The kind-level residuals of two fits on a condition-level test's kinds, both scaled by the
-    within-condition scatter of the larger model's (as :func:`refit_condition_level`): the ``cl`` argument of
-    :func:`drop_gates`."""
-    a_full = _kind_means(rows, cl["kinds"], r_full[:, None])[:, 0]
-    a_red = _kind_means(rows, cl["kinds"], r_red[:, None])[:, 0]
+def _cl_pair(prob, rows, cl, full, red):
+    """The condition-level residuals of the model with an effect (``full``, its own runs) and without it
+    (``red``: its linearised best on those kinds, its own Jacobian's columns — as the acceptance scores the
+    current model, :func:`refit_condition_level`), both scaled by the within-condition scatter of the larger
+    model's: the ``cl`` argument of :func:`drop_gates`."""
+    a_full = _kind_means(rows, cl["kinds"], full.point.r[:, None])[:, 0]
+    a_red = _kind_means(rows, cl["kinds"], red.point.r[:, None])[:, 0]
+    X_red = _kind_means(rows, cl["kinds"], red.J)
     w = _within(prob, cl, a_full)
     return {"kinds": cl["kinds"], "rss_full": float(np.sum((a_full * w) ** 2)),
-            "rss_red": float(np.sum((a_red * w) ** 2)), "n": a_full.size, "dfw": cl["df"][1]}
+            "rss_red": _gn_rss(X_red * w[:, None], a_red * w), "n": a_full.size, "dfw": cl["df"][1]}
 
 
 def backward_check(prob, fit, earlier, cl_of, *, max_iter=MAX_ITER, log=None):
@@ -749,8 +768,10 @@ def backward_check(prob, fit, earlier, cl_of, *, max_iter=MAX_ITER, log=None):
                 tests.append({"effect": e, "dropped": False, "reason": f"refit without it failed: {ex}"})
                 continue
             cl = cl_of.get(e)
-            pair = (_cl_pair(prob, rows, cl, fit.point.r, red.point.r)
-                    if cl is not None and red.point.r.size == fit.point.r.size else None)
+            if cl is not None and red.point.r.size != fit.point.r.size:
+                raise RuntimeError(f"backward check of {e}: the model without it has {red.point.r.size} residuals, "
+                                   f"the model with it {fit.point.r.size}")
+            pair = _cl_pair(prob, rows, cl, fit, red) if cl is not None else None
             kept, nums = drop_gates(fit.rss, red.rss, fit.k, red.k, ne, pair)
             row = {"effect": e, "dropped": not kept, "without": red.model.string,
                    "factors_without": red.model.public(red.theta), "error_without": prob.errors(red.point.results)[0],
@@ -772,7 +793,8 @@ def backward_check(prob, fit, earlier, cl_of, *, max_iter=MAX_ITER, log=None):
         for r, _ in out:
             if r is not row:
                 r["dropped"] = False
-                r["reason"] += f" — not dropped: {row['effect']} was dropped first and the rest tested again"
+                r["reason"] = (f"kept for now: {row['effect']} was dropped first (the weakest) and the rest are "
+                               f"tested again without it; this test: {r['reason']}")
         fit = refresh_jacobian(prob, red, desc=f"-{row['effect']}: Jacobian")
         rows = _kind_rows(prob, fit.point.results)
         earlier = [e for e in earlier if e != row["effect"]]
@@ -812,6 +834,7 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
     steps = []
     fit = base_fit
     accepted, cl_of = [], {}  # the effects in the model, in the order accepted; their condition-level tests
+    dropped_at = {}  # effect -> the step whose backward check dropped it
     t0 = time.perf_counter()
     for _ in range(max_steps + 1):
         step = _step(prob, fit, t0)
@@ -821,7 +844,8 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
             step.skipped.append({"effect": "*", "reason": f"max_steps={max_steps} reached"})
             break
         toks, skipped = E.candidates(fit.model.tokens, prob.ds, exclude=exclude)
-        step.skipped = skipped
+        step.skipped = skipped + [{"effect": e, "reason": f"dropped by the backward check at step {k}"}
+                                  for e, k in dropped_at.items()]
         if not toks:
             break
         at_scatter = within_scatter(step.error, prob.noise, prob.test.measures)
@@ -1010,8 +1034,6 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
                     f"the condition level: its refit lowers the condition-level residual on "
                     f"{', '.join(cl['kinds'])} {cl['rss_cur']:.3g} -> {cl['rss_new']:.3g} (BIC {cl['delta_bic']:+.1f}, "
                     f"F p = {cl['p']:.2g}); pooled BIC {chosen[2]['delta_bic']:+.1f}")
-        if ok and chosen[1].k - fit.k >= EXTEND_MIN_PARAMS:
-            chosen = extend_refit(prob, fit, chosen, sc[chosen[0]], rows, cand, max_iter=max_iter, log=log)
         if ok:
             # the chosen refit's finite-difference Jacobian: its standard errors, and the next step's scores
             f2 = refresh_jacobian(prob, chosen[1], desc=f"+{chosen[0]}: Jacobian")
@@ -1028,6 +1050,18 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
                 why = (f"{'condition-level ' if chosen[2].get('accepted_on') else ''}BIC falls ({gate:+.1f}) but its parameters stay within {WALD_Z:g} "
                        f"standard errors of their null values (largest |z| = {z:.2g}): the gain is the runs' "
                        "jitter, not the effect")
+            elif chosen[1].k - fit.k >= EXTEND_MIN_PARAMS and getattr(prob.test, "jittery", True):
+                # every gate passed on the refit as it was; its end point may move further along its direction
+                chosen = extend_refit(prob, fit, chosen, sc[chosen[0]], rows, cand, max_iter=max_iter, log=log)
+                if chosen[2]["extended"].get("used"):
+                    f3 = refresh_jacobian(prob, chosen[1], desc=f"+{chosen[0]}: Jacobian (extended)")
+                    sd3, pub3, _, _ = f3.uncertainty()
+                    z3 = max((abs(f3.theta[j] - nulls[j]) / sd3[j] if sd3[j] > 0 else math.inf)
+                             for j in range(fit.k, f3.k))
+                    chosen[2].update(wald_z_refit=chosen[2]["wald_z"], wald_z=float(z3),
+                                     stderr=dict(zip(f3.model.names[fit.k:], map(float, pub3[fit.k:]))))
+                    cand[chosen[0]].update(wald_z_refit=chosen[2]["wald_z_refit"], wald_z=chosen[2]["wald_z"],
+                                           stderr=chosen[2]["stderr"])
         step.wall_s += time.perf_counter() - t0
         if log:
             log(f"step {len(steps)}: {fit.model.string}: best {chosen[0]} dBIC {chosen[2]['delta_bic']:.1f} -> "
@@ -1045,13 +1079,18 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
             cand[x[0]]["tie_with" if not discr else "told_apart_from"] = chosen[0]
         fit = chosen[1]
         accepted.append(chosen[0])
-        cl_of[chosen[0]] = sc[chosen[0]].get("cl_gate")
+        # the drop test's condition-level route only where acceptance offered one (a refit tested on its
+        # signature's own kinds; friction and softening gate on every kind and have their evidence pooled)
+        info_c = sc[chosen[0]]
+        cl_of[chosen[0]] = (info_c.get("cl_gate") if info_c.get("cl") is not None and info_c.get("cl_gate") is not None
+                            and list(info_c["cl_gate"]["kinds"]) == list(info_c["cl"]["kinds"]) else None)
         if len(accepted) >= 2 and backward:
             fit, step.drop_tests = backward_check(prob, fit, accepted[:-1], cl_of, max_iter=max_iter, log=log)
             for r in step.drop_tests:
                 if r["dropped"]:
                     accepted.remove(r["effect"])
                     exclude = tuple(exclude) + (r["effect"],)  # not offered again
+                    dropped_at[r["effect"]] = len(steps) - 1
         t0 = time.perf_counter()
     return steps
 

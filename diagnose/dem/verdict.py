@@ -54,11 +54,21 @@ def _pattern(d):
     return out
 
 
-def drop_sentences(step, tok):
-    """The backward check after ``tok`` was accepted at ``step`` (ladder.backward_check), one sentence per test."""
-    return [f"With {tok} in the model, {r['effect']} was refitted out: "
-            + (f"dropped — {r['reason']}; the model is now {r['without']}." if r["dropped"] else f"kept — {r['reason']}.")
-            for r in getattr(step, "drop_tests", [])]
+def drop_sentences(step, tok, err=None):
+    """The backward check after ``tok`` was accepted at ``step`` (ladder.backward_check), one sentence per test;
+    ``err``: the test's error words (the ITT's by default)."""
+    err = err or _err
+    out = []
+    for r in getattr(step, "drop_tests", []):
+        if r["dropped"]:
+            fx = ", ".join(f"{k} = {v:.3g}" for k, v in r.get("factors_without", {}).items())
+            out.append(f"With {tok} in the model, {r['effect']} was refitted out: dropped — {r['reason']}; the model "
+                       f"is now {r['without']} ({fx}), its error {err(r['error_without'])}."
+                       if r.get("error_without") else
+                       f"With {tok} in the model, {r['effect']} was refitted out: dropped — {r['reason']}.")
+        else:
+            out.append(f"With {tok} in the model, {r['effect']} was refitted out: kept — {r['reason']}.")
+    return out
 
 
 def verdict(d):
@@ -98,8 +108,15 @@ def verdict(d):
             text = (eff.verdict or eff.meaning).replace("COL", col)
             tie = d.steps[i].tie
             t = f" (tied with {', '.join(tie)}, which explain the curves as well with more parameters)" if tie else ""
-            pub = {k: v for k, v in st.fit.model.public(st.fit.theta).items() if k in [p.name for p in eff.params]}
             c = next((c for c in d.steps[i].candidates if c.get("effect") == tok), {})
+            names = [p.name for p in eff.params]
+            if any(r.get("dropped") for r in getattr(d.steps[i], "drop_tests", [])) and c.get("factors"):
+                # the next step is the model after the drop: this sentence is the refit's own, as accepted
+                pub = {k: v for k, v in c["factors"].items() if k in names}
+                err_txt, bic_txt = _err(c["error"]), f"{c['delta_bic']:+.0f}"
+            else:
+                pub = {k: v for k, v in st.fit.model.public(st.fit.theta).items() if k in names}
+                err_txt, bic_txt = _err(st.error), f"{st.bic - d.steps[i].bic:+.0f}"
             cl = c.get("condition_level")
             ft = (f"; F test of the refit p = {c['F_p']:.2g}; condition-level F test of the score on "
                   f"{', '.join(cl['kinds'])}: F = {cl['F']:.3g}, p = {cl['p']:.2g} on ({cl['df'][0]}, {cl['df'][1]}) "
@@ -107,7 +124,7 @@ def verdict(d):
             rivals = [x for x in d.steps[i].candidates if x.get("effect") != tok and x.get("condition_level")
                       and x["condition_level"]["kinds"] == (cl or {}).get("kinds")]
             parts.append(f"Step {i + 1}: {tok} — {text} ({', '.join(f'{k} = {v:.3g}' for k, v in pub.items())}); "
-                         f"the error falls to {_err(st.error)} (BIC {st.bic - d.steps[i].bic:+.0f}{ft}){t}.")
+                         f"the error falls to {err_txt} (BIC {bic_txt}{ft}){t}.")
             if c.get("accepted_on"):
                 parts.append(f"It was accepted on {c['accepted_on']}.")
             parts.extend(drop_sentences(d.steps[i], tok))

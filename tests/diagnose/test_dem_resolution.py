@@ -124,7 +124,7 @@ def test_drop_gates_in_closed_form():
     kept, nums = drop_gates(100.0 * ratio * 1.02, 100.0, k_with, k_without, n)
     assert not kept and -BIC_MARGIN < nums["delta_bic"] < 0  # a fall, but not past the margin: dropped
     # the condition-level route keeps it where the pooled gates do not, when the pooled BIC still falls
-    cl = {"kinds": ["peak_load"], "rss_full": 2.0, "rss_red": 40.0, "n": 12, "dfw": 8}
+    cl = {"kinds": ["peak_load"], "rss_full": 10.0, "rss_red": 40.0, "n": 12, "dfw": 8}
     kept, nums = drop_gates(100.0 * ratio * 1.02, 100.0, k_with, k_without, n, cl)
     assert kept and nums["condition_level"]["delta_bic"] < -BIC_MARGIN and nums["condition_level"]["p"] < F_ALPHA
     assert not drop_gates(100.5, 100.0, k_with, k_without, n, cl)[0]  # the pooled fit is worse with it
