@@ -79,25 +79,42 @@ STRONG = {
 ALL_SETS = {**SETS, **STRONG}
 
 
+def null_sets(n):
+    """``--nulls N``: N more null sets of each design (nothing planted), each on its own specimens (seeds offset by
+    1000 × K), base factors drawn in 0.7-1.4 and scatter in 2-3 % from seed K: the false-name rate of the
+    ladder's gates, where the matrix has one null set per design."""
+    import numpy as np
+
+    out = {}
+    for k in range(1, n + 1):
+        rng = np.random.default_rng(4000 + k)
+        for design in ("rap", "ageing"):
+            fs, ft = (float(x) for x in np.round(rng.uniform(0.7, 1.4, 2), 2))
+            out[f"null-{design}-s{k}"] = (design, [], {}, (fs, ft), float(np.round(rng.uniform(0.02, 0.03), 3)),
+                                          4000 + 10 * k + (design == "ageing"), 1000 * k)
+    return out
+
+
 def expected(name):
     return list(ALL_SETS[name][1])
 
 
-def items_for(design):
-    """[(specimen id, Specimen, conditions)]: 4 conditions × 3 replicates, seeds distinct from the tests'."""
+def items_for(design, offset=0):
+    """[(specimen id, Specimen, conditions)]: 4 conditions × 3 replicates, seeds distinct from the tests' (and
+    ``offset`` added: other sections of the same design)."""
     from dem2d.fixture import make_disc_specimen
 
     out = []
     if design == "rap":
         for rap in RAP:
             for k in range(3):
-                out.append((f"r{rap:g}-{k}", make_disc_specimen(22.0, 0.5, rap_pct=rap, seed=700 + int(rap) + k,
+                out.append((f"r{rap:g}-{k}", make_disc_specimen(22.0, 0.5, rap_pct=rap, seed=700 + offset + int(rap) + k,
                                                                grain_mm=(1.5, 3.5), thickness_mm=50),
                             {"rap_pct": rap}))
     elif design == "ageing":
         for i, age in enumerate(AGE):
             for k in range(3):
-                out.append((f"a{age:g}-{k}", make_disc_specimen(22.0, 0.5, rap_pct=25.0, seed=800 + 10 * i + k,
+                out.append((f"a{age:g}-{k}", make_disc_specimen(22.0, 0.5, rap_pct=25.0, seed=800 + offset + 10 * i + k,
                                                                grain_mm=(1.5, 3.5), thickness_mm=50),
                             {"ageing_h": age}))
     else:
@@ -110,11 +127,11 @@ def make_set(name, out_dir, runner, start):
     from diagnose.dem import make_itt_set
     from imaging.specimen_io import save_specimen
 
-    design, toks, vals, (fs, ft), scatter, seed = ALL_SETS[name]
+    design, toks, vals, (fs, ft), scatter, seed, *off = ALL_SETS[name]
     d = Path(out_dir) / name.replace(":", "_")
     spec_dir = d / "specimens"
     spec_dir.mkdir(parents=True, exist_ok=True)
-    items = items_for(design)
+    items = items_for(design, *off)
     for sid, sp, _ in items:
         p = spec_dir / f"{sid}.npz"
         if not p.exists():
@@ -143,7 +160,8 @@ def run_set(name, out_dir, runner, start, log=None):
     nz = j["noise"]
     fe = j["final_error"]
     row = {"set": name, "design": ALL_SETS[name][0], "planted": exp, "planted_values": truth["values"],
-           "scatter": truth["scatter"], "missing": j["missing"], "ok": j["missing"] == exp,
+           "scatter": truth["scatter"], "missing": j["missing"], "dropped": j.get("dropped", []),
+           "ok": j["missing"] == exp,
            "final_error": fe, "start_error": j["steps"][0]["error"],
            "noise": {k: nz.get(k) for k in ("peak_load_pct", "curve_pct")},
            "final_over_noise": {"peak_load": fe["peak_load_pct"] / nz["peak_load_pct"] if nz.get("peak_load_pct") else None,
@@ -162,7 +180,8 @@ def run_set(name, out_dir, runner, start, log=None):
 def fmt_row(r):
     fo = r["final_over_noise"]
     f = lambda x: "-" if x is None else f"{x:.2f}"  # noqa: E731
-    return (f"| {r['set']} | {', '.join(r['planted']) or '(none)'} | {', '.join(r['missing']) or '[]'} | "
+    drop = f" (dropped {', '.join(r['dropped'])})" if r.get("dropped") else ""
+    return (f"| {r['set']} | {', '.join(r['planted']) or '(none)'} | {', '.join(r['missing']) or '[]'}{drop} | "
             f"{'yes' if r['ok'] else 'NO'} | {r['final_error']['peak_load_pct']:.2f} / {r['noise']['peak_load_pct']:.2f} "
             f"({f(fo['peak_load'])}) | {r['final_error']['curve_pct']:.2f} / {r['noise']['curve_pct']:.2f} "
             f"({f(fo['curve'])}) | {r['runs']} (+{r['cache_hits']} cached) | {r['wall_s']:.0f} |")
@@ -177,17 +196,27 @@ def main():
     ap.add_argument("--only", help="comma-separated set names (default: all); --list shows them")
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--strong", action="store_true", help="the larger plantings (STRONG) instead of the matrix")
+    ap.add_argument("--nulls", type=int, default=0, metavar="N",
+                    help="N more null sets per design on other sections (the false-name rate); with --only-nulls alone")
+    ap.add_argument("--only-nulls", action="store_true", help="run only the --nulls sets")
     ap.add_argument("--json", help="write the rows here")
     ap.add_argument("--out", default=os.path.join(tempfile.gettempdir(), "asphalt-dem-hidden"),
                     help="specimens, curves, run cache and per-set JSON (kept: reruns are free)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args()
+    extra = null_sets(a.nulls)
+    ALL_SETS.update(extra)
+    if a.only_nulls and not extra:
+        print("--only-nulls needs --nulls N (N >= 1)", file=sys.stderr)
+        return 2
     if a.list:
         for k, v in ALL_SETS.items():
             print(f"{k:<24} design {v[0]:<7} planted {v[1] or '(none)'} {v[2]} base {v[3]} scatter {v[4]}")
         return 0
     names = list(STRONG if a.strong else SETS) if not a.only else [x.strip() for x in a.only.split(",") if x.strip()]
+    nulls = list(extra)
+    names = nulls if a.only_nulls else names + [k for k in nulls if k not in names]
     for n in names:
         if n not in ALL_SETS:
             print(f"unknown set {n!r}; known: {', '.join(ALL_SETS)}", file=sys.stderr)
