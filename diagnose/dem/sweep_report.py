@@ -182,7 +182,7 @@ def verdict(d):
             parts.append(f"Step {i + 1}: {tok} — {text} (" + ", ".join(f"{k} = {v:.3g}" for k, v in vals.items())
                          + f" per unit {eff.column or ''}); the error falls to {_err(st.error, lab)} (BIC "
                          f"{st.bic - d.steps[i].bic:+.0f}{ft}).")
-            parts.extend(drop_sentences(d.steps[i], tok, _err))
+            parts.extend(drop_sentences(d.steps[i], tok, lambda e: _err(e, lab)))
         rej = sN.rejected
         extra = f" (closest: {rej['effect']} — {rej['reason']})" if rej and rej.get("effect") else ""
         parts.append(f"After that no further effect earns its parameters{extra}; the final model is {sN.model}.")
