@@ -86,6 +86,14 @@ class SegmentParams:
     #                                is a band along them); 0 off
     off_tone_min_level: float = 0.3  # ... whose median is above this (darker regions are voids), unless the
     #                                  image's voids are dark on the other side (a scan: dark_voids found)
+    local_edge: bool = True       # each stone edge pixel re-decided at the half-way level of its *local* ramp:
+    #                               stone and mortar levels averaged near it (imaging._segment._local_edges)
+    local_edge_sigma_px: float = 2.0  # ... Gaussian window of the local levels (px: the blur is an optics scale)
+    local_edge_band_px: float = 1.5   # ... pixels this close to the stone edge (either side) are re-decided
+    local_edge_conf_px: tuple = (2.0, 4.0)  # ... levels from stone / mortar pixels this far (px) from the edge
+    void_in_stone: float = 0.5    # a "void" piece at least this share of whose rim is stone, and lighter than the
+    #                               image's typical void, is a dark part of that stone (a basalt's texture dips
+    #                               below the void level); 0 off. Not where the voids are a scan's black holes
     size_prior: object = "auto"   # dense packings: split merged-looking pieces by the typical stone area
     #                               (imaging._dense); 'auto': where the stones cover >= 83 %, True, False
 
@@ -482,6 +490,85 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
     return out, int(np.count_nonzero(keep))
 
 
+def _local_edges(g, stone, mortar, mask, p, frozen=None):
+    """Put every stone edge at the half-way level of its local ramp.
+
+    A blurred stone edge crosses from the mortar level ``M`` to the stone's level ``S``; the true edge
+    lies where the blurred grey level is ``(S + M) / 2`` — for the *local* S and M: a stone's tone
+    drifts across it (texture, saw marks, a mineral grain near the edge), and so does the mortar's,
+    so one level per stone (the median, :data:`SegmentParams.edge_frac`) misplaces long stretches of
+    an edge by a pixel or two. Here S and M are normalised-convolution averages (a Gaussian of
+    ``local_edge_sigma_px``) of the grey level ``g`` over the confident stone pixels and the confident
+    mortar pixels ``local_edge_conf_px`` from the current edge, and every pixel within
+    ``local_edge_band_px`` of the edge is stone when ``g > (S + M) / 2`` — where both levels have
+    support and the stone is lighter (an off-tone stone, darker than its mortar, keeps its edge).
+    Pixels that would join a stone take the label of the stone piece beside them; one that would
+    touch two pieces stays out (a mortar neck between close stones is not closed). ``frozen`` (bool):
+    pixels left as they are (void rims, off-tone stones). Returns the new stone mask."""
+    a, b = p.local_edge_conf_px
+    bw, sig = p.local_edge_band_px, p.local_edge_sigma_px
+    rr = np.flatnonzero(mask.any(axis=1))
+    cc = np.flatnonzero(mask.any(axis=0))
+    if rr.size == 0 or not stone.any():
+        return stone
+    k = int(np.ceil(3 * sig + b + 2))
+    r0, r1 = max(rr[0] - k, 0), min(rr[-1] + k + 1, mask.shape[0])
+    c0, c1 = max(cc[0] - k, 0), min(cc[-1] + k + 1, mask.shape[1])
+    st, gg, mo, ms = stone[r0:r1, c0:c1], g[r0:r1, c0:c1], mortar[r0:r1, c0:c1], mask[r0:r1, c0:c1]
+    su = st.astype(np.uint8)
+    din = cv2.distanceTransform(su, cv2.DIST_L2, 3)
+    dout = cv2.distanceTransform(1 - su, cv2.DIST_L2, 3)
+    cs = (st & (din > a) & (din <= b)).astype(np.float32)
+    cm = (mo & (dout > a) & (dout <= b)).astype(np.float32)
+    if frozen is not None:
+        cs[frozen[r0:r1, c0:c1]] = 0
+    w_s = cv2.GaussianBlur(cs, (0, 0), sig)
+    w_m = cv2.GaussianBlur(cm, (0, 0), sig)
+    S = cv2.GaussianBlur(gg * cs, (0, 0), sig) / np.maximum(w_s, 1e-6)
+    M = cv2.GaussianBlur(gg * cm, (0, 0), sig) / np.maximum(w_m, 1e-6)
+    band = ms & (np.where(st, din, dout) <= bw) & (w_s > 0.02) & (w_m > 0.02) & (S > M)
+    if frozen is not None:
+        band &= ~frozen[r0:r1, c0:c1]
+    want = gg > 0.5 * (S + M)
+    new = st.copy()
+    new[band & ~want] = False
+    add = band & want & ~st
+    if add.any():
+        # an added pixel joins the stone piece beside it; one beside two pieces stays mortar
+        n, comps = cv2.connectedComponents(su, connectivity=8)
+        ker = np.ones((3, 3), np.uint8)
+        dt = np.uint16 if n <= 65535 else np.float32
+        lab = comps.astype(dt)
+        hi = cv2.dilate(lab, ker)
+        lo = -cv2.dilate(-np.where(st, lab.astype(np.float32), np.float32(1e9)), ker)
+        add &= (hi > 0) & (lo == hi.astype(np.float32))
+        new |= add
+    out = stone.copy()
+    out[r0:r1, c0:c1] = new
+    return out
+
+
+def _voids_in_stones(g, void, stone, share):
+    """Void pieces that are the dark parts of a stone: at least ``share`` of the pixels one or two
+    pixels outside the piece are stone, and its median grey level lies above the median of all void
+    pixels (a real void is the darkest thing on a photo; a black basalt whose tone is near the void
+    level dips below the void threshold in its texture, and those dips are ringed by the stone's
+    lighter pixels). Returns (mask, count)."""
+    vu = void.astype(np.uint8)
+    n, lab = cv2.connectedComponents(vu, connectivity=8)
+    if n <= 1:
+        return np.zeros(void.shape, bool), 0
+    _, near = nearest_label(lab)
+    ring = (cv2.dilate(vu, np.ones((5, 5), np.uint8)) > 0) & ~void
+    n_ring = np.bincount(near[ring], minlength=n)
+    n_st = np.bincount(near[ring & stone], minlength=n)
+    med = np.nan_to_num(label_medians(g, lab, n - 1, 0.0, 3.0), nan=0.0)
+    level = float(np.median(g[void]))
+    ok = (n_ring > 0) & (n_st >= share * np.maximum(n_ring, 1)) & (med > level)
+    ok[0] = False
+    return ok[lab], int(np.count_nonzero(ok))
+
+
 RAP_MODES = ("default", "auto", "none")
 
 
@@ -658,12 +745,26 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
             stone = _remove_small(stone, max(3, p.min_stone_mm2 / pixel_mm ** 2), edge_of=mask)
             stone = _fill_small_holes(stone, p.hole_mm2 / pixel_mm ** 2, mask)
             void &= ~stone
+    off = None
     if p.off_tone:
         off = _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=dark_void is not None)
         info["n_off_tone_stones"] = int(off[1])
         if off[1]:
             stone = stone | off[0]
             void &= ~off[0]
+    if p.local_edge:
+        frozen = cv2.dilate(void.astype(np.uint8), _disk(2)) > 0
+        if off is not None and off[1]:
+            frozen |= cv2.dilate(off[0].astype(np.uint8), _disk(2)) > 0
+        stone = _local_edges(g0, stone, mask & ~stone & ~void, mask, p, frozen=frozen)
+        # an edge pixel dropped may cut a sliver off a stone: pieces below the smallest stone go
+        stone = _remove_small(stone, max(3, p.min_stone_mm2 / pixel_mm ** 2), edge_of=mask)
+    if p.void_in_stone > 0 and dark_void is None and void.any():
+        inner = _voids_in_stones(g0, void, stone, p.void_in_stone)
+        info["n_voids_in_stones"] = int(inner[1])
+        if inner[1]:
+            stone = stone | inner[0]
+            void &= ~inner[0]
     # a piece smaller than the smallest stone kept, touching another stone, is a fragment of it
     frag_px = max(30, p.min_stone_mm2 / pixel_mm ** 2)
     scores = {}

@@ -338,6 +338,7 @@ def realistic_core(variant="scan-touch-top", seed=0, pixel_mm=0.125, diameter_mm
         r1 = min(r1, n_px - top0 + k[0])
         c0, c1 = max(c0, top0 - k[1]), min(c1, n_px - top0 + k[2])
     out, labels, ids = out[r0:r1, c0:c1], labels[r0:r1, c0:c1], ids[r0:r1, c0:c1]
+    sand_m = sand_m[r0:r1, c0:c1]
     # --- JPEG
     q = v.get("jpeg")
     if q:
@@ -348,7 +349,7 @@ def realistic_core(variant="scan-touch-top", seed=0, pixel_mm=0.125, diameter_mm
     if kind == "grey" and out.ndim == 3:
         out = cv2.cvtColor(out, cv2.COLOR_RGB2GRAY)
     return Core(out, labels, px, float(diameter_mm), (c - c0, c - r0), R, variant,
-                info={"stone_ids": ids, "stone_tone": tone, "stone_type": typ, "n_stones": n, "kind": kind, "background": bg, "cut": dict(v["cut"]),
+                info={"stone_ids": ids, "sand": sand_m, "stone_tone": tone, "stone_type": typ, "n_stones": n, "kind": kind, "background": bg, "cut": dict(v["cut"]),
                       "coverage": float(stone.sum() / disc.sum()), "void_share": float(void.sum() / disc.sum())})
 
 
