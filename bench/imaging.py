@@ -2,7 +2,9 @@
 the hard photos of issue #13 and dense packings.
 
     python bench/imaging.py [--json OUT.json] [--repeat 3] [--seeds 5] [--dense-seeds 8] [--reference-tree DIR]
-                            [--realistic-seeds 3] [--speed-only | --dense-only [--dense-generators NAMES] | --realistic-only]
+                            [--realistic-seeds 3] [--realistic-pixel-mm P] [--realistic-variants NAMES]
+                            [--realistic-gamma G]
+                            [--speed-only | --dense-only [--dense-generators NAMES] | --realistic-only | --synthetic-only]
 
 Speed: a synthetic 100 mm core photographed at 2400 × 2400 px (pixel 0.045 mm) goes to a specimen
 (disk radius 0.25 mm); each stage's wall time is the best of ``--repeat`` runs, with the process CPU
@@ -253,7 +255,7 @@ def _realistic_scores(core, labels, pixel_mm):
             "pixel_err_pct": 100.0 * (pixel_mm - core.pixel_mm) / core.pixel_mm}
 
 
-def realistic(seeds=(1, 2, 3), ref_tree=None, pixel_mm=0.125, variants=None):
+def realistic(seeds=(1, 2, 3), ref_tree=None, pixel_mm=0.125, variants=None, gamma=None):
     """Issue #13's class of real images, drawn by an independent generator (tests/imaging/realistic.py,
     nothing from imaging.synth): processed grey scans (dark stones on bright mortar, black holes,
     black outside, the disc touching or cut by the frame on two sides), colour photos on an uneven
@@ -261,7 +263,9 @@ def realistic(seeds=(1, 2, 3), ref_tree=None, pixel_mm=0.125, variants=None):
     varied tone (dull ones, a few on the other side of the mortar), granite speckle, veins, sand
     speckle in the mortar, soft voids, saw marks, vignetting, blur, JPEG. Scored inside the true disc:
     aggregate IoU, against plain Otsu (the issue's baseline), void IoU, RAP share (there is none),
-    pixel size from --diameter-mm 100; with ``ref_tree`` the other checkout on the same images (before)."""
+    pixel size from --diameter-mm 100; with ``ref_tree`` the other checkout on the same images (before).
+    ``gamma``: every image's grey levels raised to this power first (1.8: a scan whose darkest stones
+    become as black as its holes)."""
     import subprocess
     import tempfile
 
@@ -270,6 +274,9 @@ def realistic(seeds=(1, 2, 3), ref_tree=None, pixel_mm=0.125, variants=None):
 
     names = [v for v in VARIANTS if variants is None or any(v.startswith(x) for x in variants)]
     cores = [(v, s, realistic_core(v, s, pixel_mm=pixel_mm)) for v in names for s in seeds]
+    if gamma:
+        for _, _, c in cores:
+            c.image = np.clip(255.0 * (c.image / 255.0) ** float(gamma) + 0.5, 0, 255).astype(np.uint8)
     ref = None
     if ref_tree:
         with tempfile.TemporaryDirectory() as d:
@@ -290,7 +297,8 @@ def realistic(seeds=(1, 2, 3), ref_tree=None, pixel_mm=0.125, variants=None):
             print(f"reference tree {ref_tree}: {(r.stderr.strip().splitlines() or ['failed'])[-1]}")
     rows = []
     print(f"\nrealistic images (tests/imaging/realistic.py, independent of imaging.synth; 100 mm, {pixel_mm:g} mm/px, "
-          f"--diameter-mm 100; seeds {list(seeds)}; scored inside the true disc; no RAP in the truth)")
+          f"--diameter-mm 100; seeds {list(seeds)}; scored inside the true disc; no RAP in the truth"
+          + (f"; grey levels ** {gamma:g}" if gamma else "") + ")")
     hdr = (f"{'variant':22s} {'seed':>4s} {'visible':>7s} {'pixel %':>8s} {'IoU agg':>7s} {'Otsu':>6s} {'void':>6s} "
            f"{'RAP %':>6s}")
     print(hdr + ("   before: IoU agg / pixel % / RAP %" if ref else ""))
@@ -470,13 +478,17 @@ def main(argv=None):
                     help="pixel size of the realistic images (default 0.125 mm; e.g. 0.25 for a low-resolution scan)")
     ap.add_argument("--realistic-variants", default=None, metavar="NAMES",
                     help="comma-separated name prefixes of the realistic variants (default all)")
+    ap.add_argument("--realistic-gamma", type=float, default=None, metavar="G",
+                    help="raise the realistic images' grey levels to this power first (e.g. 1.8)")
+    ap.add_argument("--synthetic-only", action="store_true",
+                    help="only the synthetic sections and the hard photos (accuracy and hard)")
     ap.add_argument("--dense-generators", default=None, metavar="NAMES",
                     help="comma-separated name prefixes of the dense generators to run (e.g. 'indep polygons'); "
                          "default all: indep ellipses, synth.make_mosaic, indep polygons, indep polygons+noise")
     a = ap.parse_args(argv)
     if a.realistic_only:
         rows = realistic(tuple(range(1, a.realistic_seeds + 1)), a.reference_tree, a.realistic_pixel_mm,
-                         a.realistic_variants.split(",") if a.realistic_variants else None)
+                         a.realistic_variants.split(",") if a.realistic_variants else None, a.realistic_gamma)
         if a.json:
             Path(a.json).write_text(json.dumps({"realistic": rows}, indent=2, default=float) + "\n")
         return 0
@@ -486,6 +498,8 @@ def main(argv=None):
         if a.json:
             Path(a.json).write_text(json.dumps({"dense": rows, "all_met": ok}, indent=2, default=float) + "\n")
         return 0 if ok else 1
+    if a.synthetic_only:
+        return _synthetic(a)
     rows, t_synth = speed(a.repeat, a.reference_tree)
     print(f"speed (best of {a.repeat}; synthetic photo made in {t_synth:.1f} s, not counted)")
     stages = [k for k in rows[0]["stages_s"] if k != "total"]
@@ -505,6 +519,23 @@ def main(argv=None):
           f"CPU {'met' if rows[0]['cpu_s'] < 5 else 'NOT met'} (wall > CPU means other jobs shared the cores)")
     if a.speed_only:
         return 0 if rows[0]["cpu_s"] < 5 else 1
+    ok, acc, hard_rows, hard_ok = _synthetic(a, table_only=True)
+    real_rows = realistic(tuple(range(1, a.realistic_seeds + 1)), a.reference_tree)
+    dense_rows, dense_ok = dense(tuple(range(1, a.dense_seeds + 1)), a.reference_tree)
+    print(f"\nhard photos: {'all targets met' if hard_ok else 'SOME TARGETS MISSED'}; dense packings: "
+          f"{'all targets met' if dense_ok else 'SOME TARGETS MISSED'}")
+    ok = ok and hard_ok and dense_ok
+    if a.json:
+        Path(a.json).write_text(json.dumps({"speed": rows, "accuracy": acc, "hard": hard_rows, "realistic": real_rows,
+                                            "dense": dense_rows,
+                                            "targets": TARGETS, "all_met": ok},
+                                           indent=2, default=float) + "\n")
+    return 0 if ok else 1
+
+
+def _synthetic(a, table_only=False):
+    """The synthetic sections (accuracy) and the hard photos, printed; with ``table_only`` returned to
+    the full run, else written (--json) and the exit status returned."""
     acc = accuracy(a.seeds)
     print(f"\naccuracy on {a.seeds} + 1 synthetic 100 mm sections at 0.1 mm/px (targets in brackets; "
           f"touch% = grains packed touching a neighbour, synth default 10)")
@@ -528,17 +559,12 @@ def main(argv=None):
     print(("all targets met" if ok else "SOME TARGETS MISSED") + f" on the {a.seeds} default sections "
           "(the touch 30 % row is a stress case, not judged)")
     hard_rows, hard_ok = hard()
-    real_rows = realistic(tuple(range(1, a.realistic_seeds + 1)), a.reference_tree)
-    dense_rows, dense_ok = dense(tuple(range(1, a.dense_seeds + 1)), a.reference_tree)
-    print(f"\nhard photos: {'all targets met' if hard_ok else 'SOME TARGETS MISSED'}; dense packings: "
-          f"{'all targets met' if dense_ok else 'SOME TARGETS MISSED'}")
-    ok = ok and hard_ok and dense_ok
+    if table_only:
+        return ok, acc, hard_rows, hard_ok
     if a.json:
-        Path(a.json).write_text(json.dumps({"speed": rows, "accuracy": acc, "hard": hard_rows, "realistic": real_rows,
-                                            "dense": dense_rows,
-                                            "targets": TARGETS, "all_met": ok},
-                                           indent=2, default=float) + "\n")
-    return 0 if ok else 1
+        Path(a.json).write_text(json.dumps({"accuracy": acc, "hard": hard_rows, "targets": TARGETS,
+                                            "all_met": ok and hard_ok}, indent=2, default=float) + "\n")
+    return 0 if ok and hard_ok else 1
 
 
 if __name__ == "__main__":

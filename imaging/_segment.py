@@ -76,6 +76,9 @@ class SegmentParams:
     #                               are dark however the aggregates are shown), not the brightest "stones"
     dark_void_ratio: float = 0.15  # ... below this fraction of the mortar's raw grey level
     dark_void_tone: bool = True   # ... as black as the round holes (a lighter black piece is a stone clipped to black)
+    dark_void_shape: float = 0.9   # ... a black piece that does not fill its moment ellipse to this IoU (a hole is
+    #                                an ellipse, a stone a polygon) and is larger than 2 x the 75th percentile of
+    #                                the hole-shaped pieces is a stone as black as the holes (0: off)
     off_tone: bool = True         # stones on the other side of the mortar tone (a black basalt in a photo,
     #                               a white quartzite in a dark-aggregate scan) are found as large compact regions
     off_tone_ratio: float = 0.8   # ... below this fraction of the mortar level (stones-bright scale)
@@ -372,6 +375,51 @@ def _round_pieces(lab, st, ok):
     return ok, float(area[ok & tested].sum()), float(area[tested].sum()), int(np.count_nonzero(ok & tested))
 
 
+def _ellipse_iou(m):
+    """IoU of a binary piece with the ellipse of its second moments (1 for an ellipse; a hexagon 0.93,
+    the angular stones of tests/imaging/realistic.py 0.58-0.91, its holes 0.89-0.98)."""
+    ys, xs = np.nonzero(m)
+    if ys.size < 5:
+        return 1.0
+    cy, cx = ys.mean(), xs.mean()
+    C = np.cov(np.vstack([xs - cx, ys - cy])) + np.eye(2) / 12.0  # + the pixel's own spread
+    ev, evec = np.linalg.eigh(C)
+    yy, xx = np.mgrid[0:m.shape[0], 0:m.shape[1]]
+    d = np.stack([xx - cx, yy - cy], -1) @ evec
+    e = d[..., 0] ** 2 / (4 * ev[0]) + d[..., 1] ** 2 / (4 * ev[1]) <= 1.0
+    return float((e & m).sum()) / float(max((e | m).sum(), 1))
+
+
+def _hole_shaped(lab, st, cand, min_iou):
+    """Which black pieces ``cand`` (per label) may be holes by their shape: a hole (a gas bubble) fills
+    the ellipse of its second moments (IoU >= ``min_iou``), a stone is a polygon; two merged holes do
+    not fill theirs either, so a piece that is not ellipse-like is still a hole up to 2 x the 75th
+    percentile area of the ellipse-like ones (a pair of such holes) — a larger one is a stone (a
+    scan's tone curve can make its darkest stones as black as its holes). Pieces under 20 px keep
+    ``cand``; without 3 ellipse-like pieces nothing is decided (all keep ``cand``), nor where the
+    ellipse-like pieces hold more of the black area than those large non-ellipse ones."""
+    out = np.asarray(cand, bool).copy()
+    area = st[:, 4]
+    big = np.flatnonzero(out & (area >= 20))
+    big = big[big > 0]
+    if big.size == 0:
+        return out
+    e_iou = np.zeros(st.shape[0])
+    for k in big:
+        x, y, w, h = st[k, 0], st[k, 1], st[k, 2], st[k, 3]
+        e_iou[k] = _ellipse_iou(np.pad(lab[y:y + h, x:x + w] == k, 1))
+    ell = big[e_iou[big] >= min_iou]
+    if ell.size < 3:
+        return out
+    a_max = 2.0 * float(np.percentile(area[ell], 75))
+    stones = big[(e_iou[big] < min_iou) & (area[big] > a_max)]
+    # only where such pieces hold more of the black area than the hole-shaped ones: a scan whose
+    # holes are many and merged (most of its black area hole-shaped) keeps them all
+    if area[stones].sum() >= area[ell].sum():
+        out[stones] = False
+    return out
+
+
 def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     """Voids of a dark-aggregate image that are near-black holes (a scan, a processed section): pieces
     of pixels below ``dark_void_ratio`` × the mortar's raw grey level, of at least ``min_void_mm2``,
@@ -430,6 +478,8 @@ def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
         level = float(np.median(medv[tested]))
         lim = level + 0.3 * (0.5 * p.dark_void_ratio * m_raw - level)
         hole &= (medv <= lim) | (st[:, 4] < 20)
+    if p.dark_void_shape > 0:
+        hole &= _hole_shaped(lab, st, hole, p.dark_void_shape)
     core = hole[lab]
     # the soft edge joins the hole up to twice its level (not the midpoint to the mortar: a dark stone
     # beside a hole lies below that midpoint)

@@ -101,3 +101,23 @@ def test_black_stone_texture_is_not_void_and_real_voids_stay():
         core = cv2.erode((lab == k).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
         assert (res.labels[core] == 4).mean() >= 0.9, (k, (res.labels[core] == 4).mean())
     assert res.segmentation.get("n_voids_in_stones", 0) >= 1
+
+
+def test_scan_whose_darkest_stones_are_as_black_as_its_holes():
+    # issue #13's processed scan (tests/imaging/realistic.py) with a gamma of 1.8 on top: its darkest
+    # stones become as black as its round holes (medians 0-6 against 0 of 255), so the tone no longer
+    # tells them apart; the shape does (a hole fills the ellipse of its moments, a stone is a polygon).
+    # Measured: main 72a0387 0.783 on seed 1 (docs/imaging.md); without the shape test 0.801 / 0.829
+    from imaging.validate import iou
+    from realistic import realistic_core
+
+    for seed, floor in ((1, 0.83), (2, 0.87)):
+        c = realistic_core("scan-processed", seed, pixel_mm=0.2)
+        img = np.clip(255.0 * (c.image / 255.0) ** 1.8 + 0.5, 0, 255).astype(np.uint8)
+        res = process_image(img, diameter_mm=100.0, disk_mm=1.0)
+        inside = c.labels > 0
+        stone = c.labels == 2
+        assert iou(np.isin(res.labels, (2, 3)) & inside, stone) >= floor, seed
+        # stones called holes: 10 and 8 % of the stone pixels without the shape test
+        assert np.count_nonzero((res.labels == 4) & stone) <= 0.05 * np.count_nonzero(stone), seed
+        assert res.segmentation["void_side"].startswith("dark holes")
