@@ -121,3 +121,16 @@ def test_scan_whose_darkest_stones_are_as_black_as_its_holes():
         # stones called holes: 10 and 8 % of the stone pixels without the shape test
         assert np.count_nonzero((res.labels == 4) & stone) <= 0.05 * np.count_nonzero(stone), seed
         assert res.segmentation["void_side"].startswith("dark holes")
+
+
+def test_realistic_photo_on_cloth_beats_main():
+    # the realistic colour photo on black cloth (tests/imaging/realistic.py, 0.125 mm/px, seed 1):
+    # main 512ec78 0.860 aggregate IoU; this branch 0.886
+    from imaging.validate import iou
+    from realistic import realistic_core
+
+    c = realistic_core("photo-black-cut-2", 1, pixel_mm=0.125)
+    res = process_image(c.image, diameter_mm=100.0, disk_mm=0.3)
+    inside = c.labels > 0
+    assert iou(np.isin(res.labels, (2, 3)) & inside, c.labels == 2) >= 0.875
+    assert np.count_nonzero(res.labels[inside] == 3) == 0  # no RAP invented
