@@ -107,7 +107,7 @@ def test_scan_whose_darkest_stones_are_as_black_as_its_holes():
     # issue #13's processed scan (tests/imaging/realistic.py) with a gamma of 1.8 on top: its darkest
     # stones become as black as its round holes (medians 0-6 against 0 of 255), so the tone no longer
     # tells them apart; the shape does (a hole fills the ellipse of its moments, a stone is a polygon).
-    # Measured: main 72a0387 0.783 on seed 1 (docs/imaging.md); without the shape test 0.801 / 0.829
+    # Measured: main 512ec78 0.797 on seed 1; this branch without the shape test 0.801 / 0.829
     from imaging.validate import iou
     from realistic import realistic_core
 
