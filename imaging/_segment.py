@@ -76,6 +76,9 @@ class SegmentParams:
     #                               are dark however the aggregates are shown), not the brightest "stones"
     dark_void_ratio: float = 0.15  # ... below this fraction of the mortar's raw grey level
     dark_void_tone: bool = True   # ... as black as the round holes (a lighter black piece is a stone clipped to black)
+    dark_void_shape: float = 0.9   # ... a black piece that does not fill its moment ellipse to this IoU (a hole is
+    #                                an ellipse, a stone a polygon) and is larger than 2 x the 75th percentile of
+    #                                the hole-shaped pieces is a stone as black as the holes (0: off)
     off_tone: bool = True         # stones on the other side of the mortar tone (a black basalt in a photo,
     #                               a white quartzite in a dark-aggregate scan) are found as large compact regions
     off_tone_ratio: float = 0.8   # ... below this fraction of the mortar level (stones-bright scale)
@@ -86,6 +89,14 @@ class SegmentParams:
     #                                is a band along them); 0 off
     off_tone_min_level: float = 0.3  # ... whose median is above this (darker regions are voids), unless the
     #                                  image's voids are dark on the other side (a scan: dark_voids found)
+    local_edge: bool = True       # each stone edge pixel re-decided at the half-way level of its *local* ramp:
+    #                               stone and mortar levels averaged near it (imaging._segment._local_edges)
+    local_edge_sigma_px: float = 2.0  # ... Gaussian window of the local levels (px: the blur is an optics scale)
+    local_edge_band_px: float = 1.5   # ... pixels this close to the stone edge (either side) are re-decided
+    local_edge_conf_px: tuple = (2.0, 4.0)  # ... levels from stone / mortar pixels this far (px) from the edge
+    void_in_stone: float = 0.5    # a "void" piece at least this share of whose rim is stone, and lighter than the
+    #                               image's typical void, is a dark part of that stone (a basalt's texture dips
+    #                               below the void level); 0 off. Not where the voids are a scan's black holes
     size_prior: object = "auto"   # dense packings: split merged-looking pieces by the typical stone area
     #                               (imaging._dense); 'auto': where the stones cover >= 83 %, True, False
 
@@ -364,6 +375,51 @@ def _round_pieces(lab, st, ok):
     return ok, float(area[ok & tested].sum()), float(area[tested].sum()), int(np.count_nonzero(ok & tested))
 
 
+def _ellipse_iou(m):
+    """IoU of a binary piece with the ellipse of its second moments (1 for an ellipse; a hexagon 0.93,
+    the angular stones of tests/imaging/realistic.py 0.58-0.91, its holes 0.89-0.98)."""
+    ys, xs = np.nonzero(m)
+    if ys.size < 5:
+        return 1.0
+    cy, cx = ys.mean(), xs.mean()
+    C = np.cov(np.vstack([xs - cx, ys - cy])) + np.eye(2) / 12.0  # + the pixel's own spread
+    ev, evec = np.linalg.eigh(C)
+    yy, xx = np.mgrid[0:m.shape[0], 0:m.shape[1]]
+    d = np.stack([xx - cx, yy - cy], -1) @ evec
+    e = d[..., 0] ** 2 / (4 * ev[0]) + d[..., 1] ** 2 / (4 * ev[1]) <= 1.0
+    return float((e & m).sum()) / float(max((e | m).sum(), 1))
+
+
+def _hole_shaped(lab, st, cand, min_iou):
+    """Which black pieces ``cand`` (per label) may be holes by their shape: a hole (a gas bubble) fills
+    the ellipse of its second moments (IoU >= ``min_iou``), a stone is a polygon; two merged holes do
+    not fill theirs either, so a piece that is not ellipse-like is still a hole up to 2 x the 75th
+    percentile area of the ellipse-like ones (a pair of such holes) — a larger one is a stone (a
+    scan's tone curve can make its darkest stones as black as its holes). Pieces under 20 px keep
+    ``cand``; without 3 ellipse-like pieces nothing is decided (all keep ``cand``), nor where the
+    ellipse-like pieces hold more of the black area than those large non-ellipse ones."""
+    out = np.asarray(cand, bool).copy()
+    area = st[:, 4]
+    big = np.flatnonzero(out & (area >= 20))
+    big = big[big > 0]
+    if big.size == 0:
+        return out
+    e_iou = np.zeros(st.shape[0])
+    for k in big:
+        x, y, w, h = st[k, 0], st[k, 1], st[k, 2], st[k, 3]
+        e_iou[k] = _ellipse_iou(np.pad(lab[y:y + h, x:x + w] == k, 1))
+    ell = big[e_iou[big] >= min_iou]
+    if ell.size < 3:
+        return out
+    a_max = 2.0 * float(np.percentile(area[ell], 75))
+    stones = big[(e_iou[big] < min_iou) & (area[big] > a_max)]
+    # only where such pieces hold more of the black area than the hole-shaped ones: a scan whose
+    # holes are many and merged (most of its black area hole-shaped) keeps them all
+    if area[stones].sum() >= area[ell].sum():
+        out[stones] = False
+    return out
+
+
 def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     """Voids of a dark-aggregate image that are near-black holes (a scan, a processed section): pieces
     of pixels below ``dark_void_ratio`` × the mortar's raw grey level, of at least ``min_void_mm2``,
@@ -422,6 +478,8 @@ def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
         level = float(np.median(medv[tested]))
         lim = level + 0.3 * (0.5 * p.dark_void_ratio * m_raw - level)
         hole &= (medv <= lim) | (st[:, 4] < 20)
+    if p.dark_void_shape > 0:
+        hole &= _hole_shaped(lab, st, hole, p.dark_void_shape)
     core = hole[lab]
     # the soft edge joins the hole up to twice its level (not the midpoint to the mortar: a dark stone
     # beside a hole lies below that midpoint)
@@ -480,6 +538,85 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
         # close the pinholes the threshold left (a sparkle, a mineral grain) inside each region
         out = _fill_small_holes(out, p.hole_mm2 / pixel_mm ** 2, mask)
     return out, int(np.count_nonzero(keep))
+
+
+def _local_edges(g, stone, mortar, mask, p, frozen=None):
+    """Put every stone edge at the half-way level of its local ramp.
+
+    A blurred stone edge crosses from the mortar level ``M`` to the stone's level ``S``; the true edge
+    lies where the blurred grey level is ``(S + M) / 2`` — for the *local* S and M: a stone's tone
+    drifts across it (texture, saw marks, a mineral grain near the edge), and so does the mortar's,
+    so one level per stone (the median, :data:`SegmentParams.edge_frac`) misplaces long stretches of
+    an edge by a pixel or two. Here S and M are normalised-convolution averages (a Gaussian of
+    ``local_edge_sigma_px``) of the grey level ``g`` over the confident stone pixels and the confident
+    mortar pixels ``local_edge_conf_px`` from the current edge, and every pixel within
+    ``local_edge_band_px`` of the edge is stone when ``g > (S + M) / 2`` — where both levels have
+    support and the stone is lighter (an off-tone stone, darker than its mortar, keeps its edge).
+    Pixels that would join a stone take the label of the stone piece beside them; one that would
+    touch two pieces stays out (a mortar neck between close stones is not closed). ``frozen`` (bool):
+    pixels left as they are (void rims, off-tone stones). Returns the new stone mask."""
+    a, b = p.local_edge_conf_px
+    bw, sig = p.local_edge_band_px, p.local_edge_sigma_px
+    rr = np.flatnonzero(mask.any(axis=1))
+    cc = np.flatnonzero(mask.any(axis=0))
+    if rr.size == 0 or not stone.any():
+        return stone
+    k = int(np.ceil(3 * sig + b + 2))
+    r0, r1 = max(rr[0] - k, 0), min(rr[-1] + k + 1, mask.shape[0])
+    c0, c1 = max(cc[0] - k, 0), min(cc[-1] + k + 1, mask.shape[1])
+    st, gg, mo, ms = stone[r0:r1, c0:c1], g[r0:r1, c0:c1], mortar[r0:r1, c0:c1], mask[r0:r1, c0:c1]
+    su = st.astype(np.uint8)
+    din = cv2.distanceTransform(su, cv2.DIST_L2, 3)
+    dout = cv2.distanceTransform(1 - su, cv2.DIST_L2, 3)
+    cs = (st & (din > a) & (din <= b)).astype(np.float32)
+    cm = (mo & (dout > a) & (dout <= b)).astype(np.float32)
+    if frozen is not None:
+        cs[frozen[r0:r1, c0:c1]] = 0
+    w_s = cv2.GaussianBlur(cs, (0, 0), sig)
+    w_m = cv2.GaussianBlur(cm, (0, 0), sig)
+    S = cv2.GaussianBlur(gg * cs, (0, 0), sig) / np.maximum(w_s, 1e-6)
+    M = cv2.GaussianBlur(gg * cm, (0, 0), sig) / np.maximum(w_m, 1e-6)
+    band = ms & (np.where(st, din, dout) <= bw) & (w_s > 0.02) & (w_m > 0.02) & (S > M)
+    if frozen is not None:
+        band &= ~frozen[r0:r1, c0:c1]
+    want = gg > 0.5 * (S + M)
+    new = st.copy()
+    new[band & ~want] = False
+    add = band & want & ~st
+    if add.any():
+        # an added pixel joins the stone piece beside it; one beside two pieces stays mortar
+        n, comps = cv2.connectedComponents(su, connectivity=8)
+        ker = np.ones((3, 3), np.uint8)
+        dt = np.uint16 if n <= 65535 else np.float32
+        lab = comps.astype(dt)
+        hi = cv2.dilate(lab, ker)
+        lo = -cv2.dilate(-np.where(st, lab.astype(np.float32), np.float32(1e9)), ker)
+        add &= (hi > 0) & (lo == hi.astype(np.float32))
+        new |= add
+    out = stone.copy()
+    out[r0:r1, c0:c1] = new
+    return out
+
+
+def _voids_in_stones(g, void, stone, share):
+    """Void pieces that are the dark parts of a stone: at least ``share`` of the pixels one or two
+    pixels outside the piece are stone, and its median grey level lies above the median of all void
+    pixels (a real void is the darkest thing on a photo; a black basalt whose tone is near the void
+    level dips below the void threshold in its texture, and those dips are ringed by the stone's
+    lighter pixels). Returns (mask, count)."""
+    vu = void.astype(np.uint8)
+    n, lab = cv2.connectedComponents(vu, connectivity=8)
+    if n <= 1:
+        return np.zeros(void.shape, bool), 0
+    _, near = nearest_label(lab)
+    ring = (cv2.dilate(vu, np.ones((5, 5), np.uint8)) > 0) & ~void
+    n_ring = np.bincount(near[ring], minlength=n)
+    n_st = np.bincount(near[ring & stone], minlength=n)
+    med = np.nan_to_num(label_medians(g, lab, n - 1, 0.0, 3.0), nan=0.0)
+    level = float(np.median(g[void]))
+    ok = (n_ring > 0) & (n_st >= share * np.maximum(n_ring, 1)) & (med > level)
+    ok[0] = False
+    return ok[lab], int(np.count_nonzero(ok))
 
 
 RAP_MODES = ("default", "auto", "none")
@@ -658,12 +795,26 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
             stone = _remove_small(stone, max(3, p.min_stone_mm2 / pixel_mm ** 2), edge_of=mask)
             stone = _fill_small_holes(stone, p.hole_mm2 / pixel_mm ** 2, mask)
             void &= ~stone
+    off = None
     if p.off_tone:
         off = _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=dark_void is not None)
         info["n_off_tone_stones"] = int(off[1])
         if off[1]:
             stone = stone | off[0]
             void &= ~off[0]
+    if p.local_edge:
+        frozen = cv2.dilate(void.astype(np.uint8), _disk(2)) > 0
+        if off is not None and off[1]:
+            frozen |= cv2.dilate(off[0].astype(np.uint8), _disk(2)) > 0
+        stone = _local_edges(g0, stone, mask & ~stone & ~void, mask, p, frozen=frozen)
+        # an edge pixel dropped may cut a sliver off a stone: pieces below the smallest stone go
+        stone = _remove_small(stone, max(3, p.min_stone_mm2 / pixel_mm ** 2), edge_of=mask)
+    if p.void_in_stone > 0 and dark_void is None and void.any():
+        inner = _voids_in_stones(g0, void, stone, p.void_in_stone)
+        info["n_voids_in_stones"] = int(inner[1])
+        if inner[1]:
+            stone = stone | inner[0]
+            void &= ~inner[0]
     # a piece smaller than the smallest stone kept, touching another stone, is a fragment of it
     frag_px = max(30, p.min_stone_mm2 / pixel_mm ** 2)
     scores = {}
