@@ -128,3 +128,21 @@ def test_missing_holds_the_effects_left_in_the_final_model_and_dropped_the_rest(
     assert d.missing == ["friction"] and d.dropped == ["interface:rap"]
     steps[1].drop_tests[0]["dropped"] = False
     assert d.missing == ["interface:rap", "friction"] and d.dropped == []
+
+
+def test_polish_takes_a_refit_whose_iterations_ran_out_to_its_optimum(prob):
+    """ladder.polish_fit: a fit stopped after one iteration is taken on to the least-squares optimum of its own
+    model (the next step then scores candidates against the model at its optimum, not against its unfinished
+    convergence); a fit already at its optimum is left as it is."""
+    from diagnose.dem.fitting import Fit
+
+    m = Model(["base", "B"])
+    want = lsq(prob, ["base", "B"])
+    # a refit that stopped 0.2 short in every parameter, with its (exact) Jacobian
+    th = np.array([want[n] for n in m.names]) + 0.2
+    short = Fit(m, prob.evaluate(m, [th])[0], np.column_stack([prob.X[n] for n in m.names]), 1)
+    fit, info = L.polish_fit(prob, short, max_iter=30)
+    assert info["used"] and fit.rss < short.rss
+    assert fit.model.public(fit.theta) == pytest.approx(want, abs=0.02)
+    again, info2 = L.polish_fit(prob, fit, max_iter=30)
+    assert again.model.public(again.theta) == pytest.approx(want, abs=0.02)
