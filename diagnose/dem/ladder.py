@@ -1092,14 +1092,21 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
                     accepted.remove(r["effect"])
                     exclude = tuple(exclude) + (r["effect"],)  # not offered again
                     dropped_at[r["effect"]] = len(steps) - 1
-        if polish:
+        # the polish where the step's end point came from a continuation on a Jacobian carried over from another
+        # point: the extension's (from the refit's) and the model left by a drop (the full model's columns); a
+        # plain refit ends on its own Broyden iterations from its own scan (measured: on the full-size bench the
+        # polish of the interface:rap refit lowered nothing and its 45 runs changed the next step's screening
+        # plane into a 126-run refit, 13.1 -> 15.6 min)
+        carried = (chosen[2].get("extended", {}).get("used") or any(r["dropped"] for r in step.drop_tests))
+        if polish and carried:
             fit, step.polish = polish_fit(prob, fit, max_iter=max_iter, log=log)
         t0 = time.perf_counter()
     return steps
 
 
 def polish_fit(prob, fit, *, max_iter=MAX_ITER, log=None):
-    """The accepted model taken to its own optimum before the next step scores anything: Levenberg–Marquardt
+    """The accepted model taken to its own optimum before the next step scores anything (where its end point came
+    from a continuation on a carried-over Jacobian: ``run_ladder``): Levenberg–Marquardt
     from the accepted refit (its fresh Jacobian, Broyden after), kept where it lowers the RSS (its Jacobian then
     refreshed). A refit whose iterations ran out leaves part of its own model's misfit, and the next step's
     candidate refit, whose Levenberg–Marquardt moves every parameter, is credited with finishing that
