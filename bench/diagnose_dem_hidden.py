@@ -143,7 +143,40 @@ def make_set(name, out_dir, runner, start):
     return curves, spec_dir, truth
 
 
-def run_set(name, out_dir, runner, start, log=None):
+def sparse_curves(src, dst, fractions=(0.85, 0.75, 0.65)):
+    """``--sparse``: each specimen's curve thinned to what the lab's IDEAL-CT file holds (five points: the origin, the
+    peak, the first crossings of 85/75/65 % of the peak after it, linearly interpolated)."""
+    import csv
+
+    import numpy as np
+
+    with open(src, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    by = {}
+    for r in rows:
+        by.setdefault(r["specimen"], []).append(r)
+    out = []
+    for rs in by.values():
+        d = np.array([float(r["displacement_mm"]) for r in rs])
+        f = np.array([float(r["load_kN"]) for r in rs])
+        i = int(np.argmax(f))
+        pts = [(0.0, 0.0), (d[i], f[i])]
+        for q in fractions:
+            lv = q * f[i]
+            k = next((k for k in range(i, len(f) - 1) if f[k] >= lv > f[k + 1]), None)
+            if k is not None:
+                t = (f[k] - lv) / (f[k] - f[k + 1])
+                pts.append((d[k] + t * (d[k + 1] - d[k]), lv))
+        for x, y in pts:
+            out.append({**rs[0], "displacement_mm": f"{x:.6g}", "load_kN": f"{y:.6g}"})
+    with open(dst, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(out)
+    return dst
+
+
+def run_set(name, out_dir, runner, start, log=None, sparse=False):
     from diagnose.dem import diagnose_dem
 
     from asphalt_dem.fileio import write_json
@@ -151,11 +184,13 @@ def run_set(name, out_dir, runner, start, log=None):
     s0 = dict(runner.stats)
     t0 = time.perf_counter()
     curves, spec_dir, truth = make_set(name, out_dir, runner, start)
+    if sparse:
+        curves = sparse_curves(curves, Path(curves).with_name("curves_sparse.csv"))
     t1 = time.perf_counter()
     d = diagnose_dem(curves, spec_dir, params=start, runner=runner, log=log)
     wall = time.perf_counter() - t1
     j = d.to_json()
-    write_json(Path(out_dir) / name.replace(":", "_") / "diagnosis.json", j)
+    write_json(Path(out_dir) / name.replace(":", "_") / ("diagnosis_sparse.json" if sparse else "diagnosis.json"), j)
     exp = expected(name)
     nz = j["noise"]
     fe = j["final_error"]
@@ -199,6 +234,8 @@ def main():
     ap.add_argument("--nulls", type=int, default=0, metavar="N",
                     help="N more null sets per design on other sections (the false-name rate); with --only-nulls alone")
     ap.add_argument("--only-nulls", action="store_true", help="run only the --nulls sets")
+    ap.add_argument("--sparse", action="store_true",
+                    help="diagnose each set's curves thinned to the lab's five points per specimen (origin, peak, 85/75/65 %%)")
     ap.add_argument("--json", help="write the rows here")
     ap.add_argument("--out", default=os.path.join(tempfile.gettempdir(), "asphalt-dem-hidden"),
                     help="specimens, curves, run cache and per-set JSON (kept: reruns are free)")
@@ -231,7 +268,7 @@ def main():
     with Runner(cache=os.path.join(a.out, "cache"), n_workers=a.workers, progress=False) as runner:
         for n in names:
             print(f"== {n}", file=sys.stderr, flush=True)
-            rows.append(run_set(n, a.out, runner, start, log=log))
+            rows.append(run_set(n, a.out, runner, start, log=log, sparse=a.sparse))
             print(fmt_row(rows[-1]), flush=True)
             if a.json:
                 from asphalt_dem.fileio import write_json
