@@ -262,6 +262,26 @@ def ladder_bic(rss, k, n):
     return float(n * math.log(max(rss, 1e-300) / n) + k * math.log(n))
 
 
+def nested_test(rss_without, k_without, rss_with, k_with, ne):
+    """The gates' numbers of a model with ``k_with`` parameters against the model it nests, over ``ne``
+    independent units: (ΔBIC = BIC_with − BIC_without, F = ΔRSS/Δk / (RSS_with / (n − k_with)), its p) — the
+    acceptance of a refit, of its extension and the backward check's drop test all read these."""
+    dk = max(k_with - k_without, 1)
+    dof = max(ne - k_with, 1)
+    dbic = ladder_bic(rss_with, k_with, ne) - ladder_bic(rss_without, k_without, ne)
+    F = (max(rss_without - rss_with, 0.0) / dk) / max(rss_with / dof, 1e-300)
+    return float(dbic), float(F), float(stats.f.sf(F, dk, dof))
+
+
+def wald_z(f, k0):
+    """The largest |θ − null| / SE over a fit's parameters from index ``k0`` on (the effect's), with their
+    standard errors as JSON reports them (a fit whose Jacobian is fresh)."""
+    sd, pub, _, _ = f.uncertainty()
+    nulls = f.model.null()
+    z = max((abs(f.theta[j] - nulls[j]) / sd[j] if sd[j] > 0 else math.inf) for j in range(k0, f.k))
+    return float(z), dict(zip(f.model.names[k0:], map(float, pub[k0:])))
+
+
 def ladder_weights(prob, fit):
     """Residual scales of the ladder: each component's RMS in the calibrated base (at least its run jitter).
 
@@ -606,6 +626,14 @@ def condition_level_accepts(ci):
             and ci.get("delta_bic") is not None and ci["delta_bic"] < 0)
 
 
+def accepted_on_text(ci):
+    """The JSON row's and the verdict's words for a refit accepted on the condition-level route."""
+    cl = ci["condition_level_refit"]
+    return (f"the condition level: its refit lowers the condition-level residual on {', '.join(cl['kinds'])} "
+            f"{cl['rss_cur']:.3g} -> {cl['rss_new']:.3g} (BIC {cl['delta_bic']:+.1f}, F p = {cl['p']:.2g}); "
+            f"pooled BIC {ci['delta_bic']:+.1f}")
+
+
 #: the accepted refit of a multi-parameter effect is tried further along its own direction, at these multiples of
 #: its parameters' distance from their nulls (:func:`extend_refit`)
 EXTEND_MULTS = (1.5, 2.0)
@@ -656,12 +684,10 @@ def extend_refit(prob, fit, chosen, info, rows, cand, *, mults=None, max_iter=MA
         return chosen
     ne = n_eff(prob)
     dk = max(f3.k - fit.k, 1)
-    dof = max(ne - f3.k, 1)
-    b3 = ladder_bic(f3.rss, f3.k, ne)
     err, _ = prob.errors(f3.point.results)
-    F = (max(fit.rss - f3.rss, 0.0) / dk) / max(f3.rss / dof, 1e-300)
-    new = {**ci, "error": err, "bic": b3, "delta_bic": b3 - ladder_bic(fit.rss, fit.k, ne), "F": F,
-           "F_p": float(stats.f.sf(F, dk, dof)), "factors": m2.public(f3.theta)}
+    dbic, F, F_p = nested_test(fit.rss, fit.k, f3.rss, f3.k, ne)
+    new = {**ci, "error": err, "bic": ladder_bic(f3.rss, f3.k, ne), "delta_bic": dbic, "F": F, "F_p": F_p,
+           "factors": m2.public(f3.theta)}
     if info.get("cl_gate") is not None:
         new["condition_level_refit"] = refit_condition_level(prob, rows, info["cl_gate"], f3.point.r, dk)
     # the extended point must pass the gates the refit passed: a lower pooled RSS can come with a worse
@@ -671,10 +697,7 @@ def extend_refit(prob, fit, chosen, info, rows, cand, *, mults=None, max_iter=MA
         if not condition_level_accepts(new):
             why = "its condition-level test no longer passes the route that accepted the refit"
         else:
-            cl = new["condition_level_refit"]
-            new["accepted_on"] = (f"the condition level: its refit lowers the condition-level residual on "
-                                  f"{', '.join(cl['kinds'])} {cl['rss_cur']:.3g} -> {cl['rss_new']:.3g} (BIC "
-                                  f"{cl['delta_bic']:+.1f}, F p = {cl['p']:.2g}); pooled BIC {new['delta_bic']:+.1f}")
+            new["accepted_on"] = accepted_on_text(new)
     elif "condition_level_refit" in ci and not new["condition_level_refit"]["p"] < SIGNATURE_ALPHA:
         why = "its condition-level residual no longer passes the signature gate"
     if why:
@@ -699,10 +722,8 @@ def drop_gates(full_rss, red_rss, k_full, k_red, ne, cl=None):
     from ..ranking import BIC_MARGIN
 
     dk = max(k_full - k_red, 1)
-    dbic = ladder_bic(full_rss, k_full, ne) - ladder_bic(red_rss, k_red, ne)
-    F = (max(red_rss - full_rss, 0.0) / dk) / max(full_rss / max(ne - k_full, 1), 1e-300)
-    p = float(stats.f.sf(F, dk, max(ne - k_full, 1)))
-    out = {"delta_bic": float(dbic), "F": float(F), "F_p": p}
+    dbic, F, p = nested_test(red_rss, k_red, full_rss, k_full, ne)
+    out = {"delta_bic": dbic, "F": F, "F_p": p}
     kept = dbic < -BIC_MARGIN and p < F_ALPHA
     if cl is not None:
         n, dfw = cl["n"], cl["dfw"]
@@ -942,15 +963,10 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
                 continue
             err, _ = prob.errors(f2.point.results)
             dk = max(f2.k - fit.k, 1)
-            d_rss = max(fit.rss - f2.rss, 0.0)
             ne = n_eff(prob)
-            b2 = ladder_bic(f2.rss, f2.k, ne)
-            cinfo = {"refit": True, "from": "refit", "error": err, "bic": b2, "delta_bic": b2 - step.ladder_bic,
-                     "n_params": f2.k, "factors": m2.public(f2.theta)}
-            dof = max(ne - f2.k, 1)
-            F = (d_rss / dk) / max(f2.rss / dof, 1e-300)
-            cinfo["F"] = F
-            cinfo["F_p"] = float(stats.f.sf(F, dk, dof))
+            dbic, F, F_p = nested_test(fit.rss, fit.k, f2.rss, f2.k, ne)
+            cinfo = {"refit": True, "from": "refit", "error": err, "bic": ladder_bic(f2.rss, f2.k, ne),
+                     "delta_bic": dbic, "n_params": f2.k, "factors": m2.public(f2.theta), "F": F, "F_p": F_p}
             if info.get("cl_gate") is not None:  # reported, and it tells apart candidates that both pass
                 cinfo["condition_level_refit"] = refit_condition_level(prob, rows, info["cl_gate"], f2.point.r, dk)
             cand[t].update(cinfo)
@@ -1031,20 +1047,14 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
                 cl = chosen[2]["condition_level_refit"]
                 gate = cl["delta_bic"]
                 ok, why = True, None
-                chosen[2]["accepted_on"] = cand[chosen[0]]["accepted_on"] = (
-                    f"the condition level: its refit lowers the condition-level residual on "
-                    f"{', '.join(cl['kinds'])} {cl['rss_cur']:.3g} -> {cl['rss_new']:.3g} (BIC {cl['delta_bic']:+.1f}, "
-                    f"F p = {cl['p']:.2g}); pooled BIC {chosen[2]['delta_bic']:+.1f}")
+                chosen[2]["accepted_on"] = cand[chosen[0]]["accepted_on"] = accepted_on_text(chosen[2])
         if ok:
             # the chosen refit's finite-difference Jacobian: its standard errors, and the next step's scores
             f2 = refresh_jacobian(prob, chosen[1], desc=f"+{chosen[0]}: Jacobian")
-            sd_fit, pub_sd, _, _ = f2.uncertainty()
-            nulls = f2.model.null()
-            z = max((abs(f2.theta[j] - nulls[j]) / sd_fit[j] if sd_fit[j] > 0 else math.inf)
-                    for j in range(fit.k, f2.k))
+            z, se = wald_z(f2, fit.k)
             if "wald_z_profile" in chosen[2]:  # a twin-profile test: the profile's own z (diagnose.dem.twins)
                 z = chosen[2]["wald_z_profile"]
-            chosen[2].update(wald_z=float(z), stderr=dict(zip(f2.model.names[fit.k:], map(float, pub_sd[fit.k:]))))
+            chosen[2].update(wald_z=float(z), stderr=se)
             cand[chosen[0]].update(wald_z=chosen[2]["wald_z"], stderr=chosen[2]["stderr"])
             if not z >= WALD_Z:
                 ok = False
@@ -1056,11 +1066,8 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
                 chosen = extend_refit(prob, fit, chosen, sc[chosen[0]], rows, cand, max_iter=max_iter, log=log)
                 if chosen[2]["extended"].get("used"):
                     f3 = refresh_jacobian(prob, chosen[1], desc=f"+{chosen[0]}: Jacobian (extended)")
-                    sd3, pub3, _, _ = f3.uncertainty()
-                    z3 = max((abs(f3.theta[j] - nulls[j]) / sd3[j] if sd3[j] > 0 else math.inf)
-                             for j in range(fit.k, f3.k))
-                    chosen[2].update(wald_z_refit=chosen[2]["wald_z"], wald_z=float(z3),
-                                     stderr=dict(zip(f3.model.names[fit.k:], map(float, pub3[fit.k:]))))
+                    z3, se3 = wald_z(f3, fit.k)
+                    chosen[2].update(wald_z_refit=chosen[2]["wald_z"], wald_z=z3, stderr=se3)
                     cand[chosen[0]].update(wald_z_refit=chosen[2]["wald_z_refit"], wald_z=chosen[2]["wald_z"],
                                            stderr=chosen[2]["stderr"])
         step.wall_s += time.perf_counter() - t0
