@@ -36,7 +36,8 @@ def run_dem(args):
     log = None if args.quiet else (lambda s: print(f"diagnose: {s}", file=sys.stderr))
     with make_runner(args, args.json) as runner:
         d = diagnose_dem(dataset=ds, params=start, runner=runner, exclude=exclude, refit_top=args.refit_top,
-                         max_steps=args.max_steps, log=log)
+                         max_steps=args.max_steps, log=log,
+                         backward=args.backward_check is not False, polish=args.polish or "auto")
     if args.report:
         from .report import write_report
 

@@ -189,6 +189,7 @@ class DemDiagnosis:
             "conditions": self.dataset.condition_names,
             "verdict": self.verdict,
             "runs": dict(self.problem.runner.stats),
+            "ladder_options": dict(getattr(self, "options", {})),
             "files": [str(f) for f in self.files],
             "wall_s": round(self.wall_s, 2)})
 
@@ -822,6 +823,22 @@ def backward_check(prob, fit, earlier, cl_of, *, max_iter=MAX_ITER, log=None):
         earlier = [e for e in earlier if e != row["effect"]]
 
 
+def after_acceptance(prob, fit, accepted, cl_of, *, max_iter=MAX_ITER, log=None):
+    """The backward check after the step that accepted ``accepted[-1]``: every earlier effect is refitted out
+    (:func:`backward_check`); where one is dropped, the step's own effect is tested the same way against the
+    model left, because the gates that accepted it compared it with a model that held the dropped one (the
+    reviewer's case: a later effect accepted beside an earlier one that it then replaces must still earn its
+    place against what remains). Returns (fit, [test rows], the step's own row last where it was tested)."""
+    fit, tests = backward_check(prob, fit, accepted[:-1], cl_of, max_iter=max_iter, log=log)
+    if any(r["dropped"] for r in tests):
+        fit, again = backward_check(prob, fit, accepted[-1:], cl_of, max_iter=max_iter, log=log)
+        for r in again:
+            r["retest"] = True
+            r["reason"] = f"tested again after the drop: {r['reason']}"
+        tests = tests + again
+    return fit, tests
+
+
 def _with_twins(prob, fit, sc, at_res, cand, refits, log=None):
     """The refits with every twin-profile test (:func:`diagnose.dem.twins.twin_refits`) in place of the same
     candidate's Levenberg–Marquardt refit (kept in its JSON row as ``lm_refit``). Not run where a refit already
@@ -852,17 +869,23 @@ def _gn_rss(J, r):
 
 
 def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), max_iter=MAX_ITER, log=None,
-               backward=True, polish=True):
+               backward=True, polish="auto"):
+    if polish is True or polish is False:  # the earlier boolean: True was "auto"
+        polish = "auto" if polish else "never"
+    if polish not in ("auto", "always", "never"):
+        raise ValueError(f"polish must be 'auto', 'always' or 'never', not {polish!r}")
     steps = []
     fit = base_fit
     accepted, cl_of = [], {}  # the effects in the model, in the order accepted; their condition-level tests
     dropped_at = {}  # effect -> the step whose backward check dropped it
     t0 = time.perf_counter()
-    for _ in range(max_steps + 1):
+    # ``max_steps`` counts the effects in the model: a step whose effect the backward check dropped again does
+    # not use one up (each dropped effect is excluded from then on, so the loop ends within the library's size)
+    for _ in range(max_steps + 1 + len(E.known())):
         step = _step(prob, fit, t0)
         steps.append(step)
         t0 = time.perf_counter()
-        if len(steps) > max_steps:
+        if len(accepted) >= max_steps:
             step.skipped.append({"effect": "*", "reason": f"max_steps={max_steps} reached"})
             break
         toks, skipped = E.candidates(fit.model.tokens, prob.ds, exclude=exclude)
@@ -1093,7 +1116,7 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
         cl_of[chosen[0]] = (info_c.get("cl_gate") if info_c.get("cl") is not None and info_c.get("cl_gate") is not None
                             and list(info_c["cl_gate"]["kinds"]) == list(info_c["cl"]["kinds"]) else None)
         if len(accepted) >= 2 and backward:
-            fit, step.drop_tests = backward_check(prob, fit, accepted[:-1], cl_of, max_iter=max_iter, log=log)
+            fit, step.drop_tests = after_acceptance(prob, fit, accepted, cl_of, max_iter=max_iter, log=log)
             for r in step.drop_tests:
                 if r["dropped"]:
                     accepted.remove(r["effect"])
@@ -1105,7 +1128,7 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
         # polish of the interface:rap refit lowered nothing and its 45 runs changed the next step's screening
         # plane into a 126-run refit, 13.1 -> 15.6 min)
         carried = (chosen[2].get("extended", {}).get("used") or any(r["dropped"] for r in step.drop_tests))
-        if polish and carried:
+        if polish == "always" or (polish == "auto" and carried):
             fit, step.polish = polish_fit(prob, fit, max_iter=max_iter, log=log)
         t0 = time.perf_counter()
     return steps
@@ -1136,11 +1159,13 @@ def polish_fit(prob, fit, *, max_iter=MAX_ITER, log=None):
 
 def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, dataset=None, specimens=None,
                  runner=None, cache=None, scheduler=None, progress=True, exclude=(), refit_top=REFIT_TOP, max_steps=3,
-                 max_iter=MAX_ITER, log=None, test="itt", itt_options=None):
+                 max_iter=MAX_ITER, log=None, test="itt", itt_options=None, backward=True, polish="auto"):
     """Calibrate the base (``stiffness``, ``strength``) and climb the ladder; a :class:`DemDiagnosis`.
 
     Arguments as :func:`~diagnose.dem.fitting.calibrate`; ``exclude``: effect names never tried;
-    ``refit_top``: candidates refitted per step; ``max_steps``: effects added at most.
+    ``refit_top``: candidates refitted per step; ``max_steps``: effects in the final model at most;
+    ``backward``: the backward check after each later acceptance (:func:`after_acceptance`); ``polish``: "auto"
+    (where a step's end point came from a carried-over Jacobian), "always" or "never" (:func:`polish_fit`).
     """
     from .protocol import read_itt_curves
 
@@ -1168,11 +1193,14 @@ def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, d
         base = levenberg_marquardt(prob, model, th0, start=p0, max_iter=max_iter, log=log, desc="base")
         base = ladder_weights(prob, base)
         steps = run_ladder(prob, base, refit_top=refit_top, max_steps=max_steps, exclude=tuple(exclude),
-                           max_iter=max_iter, log=log)
+                           max_iter=max_iter, log=log, backward=backward, polish=polish)
     finally:
         if own:
             runner.close()
     d = DemDiagnosis(prob, steps)
+    d.options = {"refit_top": refit_top, "max_steps": max_steps, "exclude": list(exclude),
+                 "backward_check": bool(backward), "polish": polish if isinstance(polish, str) else
+                 ("auto" if polish else "never")}
     from .verdict import verdict
 
     d.verdict = (getattr(prob.test, "verdict", None) or verdict)(d)

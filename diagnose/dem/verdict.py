@@ -59,15 +59,20 @@ def drop_sentences(step, tok, err=None):
     ``err``: the test's error words (the ITT's by default)."""
     err = err or _err
     out = []
-    for r in getattr(step, "drop_tests", []):
+    tests = getattr(step, "drop_tests", [])
+    gone = ", ".join(r["effect"] for r in tests if r["dropped"] and not r.get("retest"))
+    for r in tests:
+        # the step's own effect tested again once an earlier one was dropped (ladder.after_acceptance)
+        head = (f"With {gone} gone, {r['effect']} itself was refitted out" if r.get("retest") else
+                f"With {tok} in the model, {r['effect']} was refitted out")
         if r["dropped"]:
             fx = ", ".join(f"{k} = {v:.3g}" for k, v in r.get("factors_without", {}).items())
-            out.append(f"With {tok} in the model, {r['effect']} was refitted out: dropped — {r['reason']}; the model "
+            out.append(f"{head}: dropped — {r['reason']}; the model "
                        f"is now {r['without']} ({fx}), its error {err(r['error_without'])}."
                        if r.get("error_without") else
-                       f"With {tok} in the model, {r['effect']} was refitted out: dropped — {r['reason']}.")
+                       f"{head}: dropped — {r['reason']}.")
         else:
-            out.append(f"With {tok} in the model, {r['effect']} was refitted out: kept — {r['reason']}.")
+            out.append(f"{head}: kept — {r['reason']}.")
     return out
 
 

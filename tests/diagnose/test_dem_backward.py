@@ -146,3 +146,41 @@ def test_polish_takes_a_refit_whose_iterations_ran_out_to_its_optimum(prob):
     assert fit.model.public(fit.theta) == pytest.approx(want, abs=0.02)
     again, info2 = L.polish_fit(prob, fit, max_iter=30)
     assert again.model.public(again.theta) == pytest.approx(want, abs=0.02)
+
+
+def test_after_a_drop_the_steps_own_effect_is_tested_again_against_the_model_left():
+    """ladder.after_acceptance: data made by the base alone, a model that accepted A and then B (both absent).
+    The backward check drops A; the step's own effect B, accepted against a model that held A, is then tested
+    against what remains and dropped too — the backward check alone would leave base + B."""
+    rng = np.random.default_rng(3)
+    X = {n: rng.normal(size=N) for n in NAMES}
+    y = 0.3 * X["b0"] - 0.2 * X["b1"] + 0.05 * rng.normal(size=N)
+    pr = Prob(X, y)
+    m = Model(["base", "A", "B"])
+    full = levenberg_marquardt(pr, m, m.null(), max_iter=30)
+    only_earlier, rows0 = L.backward_check(pr, full, ["A"], {}, max_iter=30)
+    assert rows0[0]["dropped"] and only_earlier.model.tokens == ["base", "B"]
+    fit, rows = L.after_acceptance(pr, full, ["A", "B"], {}, max_iter=30)
+    assert [r["effect"] for r in rows] == ["A", "B"] and all(r["dropped"] for r in rows)
+    assert rows[1].get("retest") and "tested again" in rows[1]["reason"]
+    assert fit.model.tokens == ["base"]
+    assert fit.model.public(fit.theta) == pytest.approx(lsq(pr, ["base"]), abs=0.02)
+    from diagnose.dem.verdict import drop_sentences
+
+    said = drop_sentences(NS(drop_tests=rows), "B", err=lambda e: f"rms {e['rms']:.3f}")
+    assert said[0].startswith("With B in the model, A was refitted out: dropped")
+    assert said[1].startswith("With A gone, B itself was refitted out: dropped") and "the model is now base" in said[1]
+
+
+def test_after_acceptance_keeps_the_later_effect_that_explains_the_dropped_one(prob):
+    """The module's data (base + B, A mimicking B's first column): A is dropped, B tested again and kept; where
+    nothing is dropped the step's own effect is not tested again (no extra refit)."""
+    m = Model(["base", "A", "B"])
+    full = levenberg_marquardt(prob, m, m.null(), max_iter=30)
+    fit, rows = L.after_acceptance(prob, full, ["A", "B"], {}, max_iter=30)
+    assert [(r["effect"], r["dropped"]) for r in rows] == [("A", True), ("B", False)] and rows[1]["retest"]
+    assert fit.model.tokens == ["base", "B"]
+    m2 = Model(["base", "B", "C"])
+    full2 = levenberg_marquardt(prob, m2, m2.null(), max_iter=30)
+    fit2, rows2 = L.after_acceptance(prob, full2, ["B", "C"], {}, max_iter=30)
+    assert [r["effect"] for r in rows2] == ["B"] and not rows2[0]["dropped"] and fit2 is full2

@@ -118,10 +118,12 @@ def test_calibrate_and_diagnose_on_sections_from_a_gradation(synth_set, gradatio
     out2 = d / "diag.json"
     rc = cli.main(["diagnose", str(curves), "--dem", "itt", "--synth-gradation", f"{gradation}:fine_pct_passing",
                    *SYNTH, "--params", str(start), "--json", str(out2), "--cache", str(d / "cache"), "--workers", "2",
-                   "--max-steps", "0", "--quiet"])
+                   "--max-steps", "0", "--no-backward-check", "--polish", "never", "--quiet"])
     msg = capsys.readouterr().out
     assert rc == 0
     j2 = json.loads(out2.read_text())
+    assert j2["ladder_options"] == {"refit_top": 3, "max_steps": 0, "exclude": [], "backward_check": False,
+                                    "polish": "never"}
     for k in ("start_model", "noise", "steps", "missing", "final_model", "final_error"):
         assert k in j2
     n_start = len(j["start_trail"]) * len(s["assignment"])  # the matched start: one run per specimen per step
@@ -209,6 +211,8 @@ def test_refuses_synth_options_without_a_gradation_and_bad_counts(tmp_path, caps
     _refused(["calibrate", str(p), "--synth-gradation", f"{gradation}:fine_pct_passing", "--synth-size-mm", "2",
               "--json", str(out), "--quiet"], capsys, "--synth-size-mm", absent=(out, tmp_path / "sections"))
     # the rheology diagnose refuses the DEM's options
+    _refused(["diagnose", str(p), "--model", "burgers", "--polish", "always", "--json", str(out)], capsys,
+             "--polish", "DEM diagnosis", absent=[out])
     _refused(["diagnose", str(p), "--model", "burgers", "--synth-gradation", str(gradation), "--json", str(out)],
              capsys, "--synth-gradation", "--dem", absent=(out,))
 
