@@ -176,7 +176,7 @@ def sparse_curves(src, dst, fractions=(0.85, 0.75, 0.65)):
     return dst
 
 
-def run_set(name, out_dir, runner, start, log=None, sparse=False):
+def run_set(name, out_dir, runner, start, log=None, sparse=False, report=False):
     from diagnose.dem import diagnose_dem
 
     from asphalt_dem.fileio import write_json
@@ -191,6 +191,10 @@ def run_set(name, out_dir, runner, start, log=None, sparse=False):
     wall = time.perf_counter() - t1
     j = d.to_json()
     write_json(Path(out_dir) / name.replace(":", "_") / ("diagnosis_sparse.json" if sparse else "diagnosis.json"), j)
+    if report:  # the diagnose CLI's --report: overlays, residuals, ladder, verdict
+        from diagnose.dem.report import write_report
+
+        write_report(d, Path(out_dir) / name.replace(":", "_") / ("report_sparse" if sparse else "report"))
     exp = expected(name)
     nz = j["noise"]
     fe = j["final_error"]
@@ -236,6 +240,7 @@ def main():
     ap.add_argument("--only-nulls", action="store_true", help="run only the --nulls sets")
     ap.add_argument("--sparse", action="store_true",
                     help="diagnose each set's curves thinned to the lab's five points per specimen (origin, peak, 85/75/65 %%)")
+    ap.add_argument("--report", action="store_true", help="also write each set's report (pictures, verdict) to OUT/SET/report")
     ap.add_argument("--json", help="write the rows here")
     ap.add_argument("--out", default=os.path.join(tempfile.gettempdir(), "asphalt-dem-hidden"),
                     help="specimens, curves, run cache and per-set JSON (kept: reruns are free)")
@@ -268,7 +273,7 @@ def main():
     with Runner(cache=os.path.join(a.out, "cache"), n_workers=a.workers, progress=False) as runner:
         for n in names:
             print(f"== {n}", file=sys.stderr, flush=True)
-            rows.append(run_set(n, a.out, runner, start, log=log, sparse=a.sparse))
+            rows.append(run_set(n, a.out, runner, start, log=log, sparse=a.sparse, report=a.report))
             print(fmt_row(rows[-1]), flush=True)
             if a.json:
                 from asphalt_dem.fileio import write_json

@@ -86,15 +86,34 @@ def plot_residuals(d, path):
             a.axhline(0, color="k", lw=0.8)
             if nz.available and s:
                 a.axhspan(-s, s, color="0.85", zorder=0, label="replicate scatter (±1 sd)")
-            a.set_xlabel(name)
-            a.set_ylabel(f"simulated − measured: {lab}")
+            a.set_xlabel(f"{name} (area fraction of the section)" if name.endswith("_fraction") else name)
+            if j == 0:  # one label per row: the columns share the measure
+                a.set_ylabel(f"{lab}\n(simulated − measured)")
             a.grid(alpha=0.3)
-        axes[0, j].legend(fontsize=7)
+    axes[0, 0].legend(fontsize=7)
     fig.suptitle("residuals of the calibrated base and the final model against conditions and phase content",
                  fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     save_figure(fig, path)
     return Path(path)
+
+
+def ladder_ylim(ax, values):
+    """From 0 to 15 % above the largest finite value plotted (points and scatter lines): a scatter line at the
+    top of the data stays inside the frame."""
+    v = [float(x) for x in values if x is not None and math.isfinite(float(x))]
+    ax.set_ylim(0.0, 1.15 * max(v) if v and max(v) > 0 else 1.0)
+
+
+def mark_drops(ax, d, y_of):
+    """Where a step's backward check dropped an earlier effect (ladder.after_acceptance), the next point's model
+    is the one left: the point says so (``−EFFECT``), so a ladder whose model loses a name reads as it ran."""
+    for i, s in enumerate(d.steps[:-1]):
+        gone = [r["effect"] for r in getattr(s, "drop_tests", []) or [] if r.get("dropped")]
+        if gone:
+            ax.annotate("dropped by the backward check:\n" + ", ".join(f"−{g}" for g in gone), (i + 1, y_of(i + 1)),
+                        xytext=(-8, 14), textcoords="offset points", ha="right", fontsize=7, color="0.3",
+                        arrowprops=dict(arrowstyle="-", color="0.5", lw=0.7))
 
 
 def plot_ladder(d, path):
@@ -102,17 +121,22 @@ def plot_ladder(d, path):
     steps = d.steps
     x = np.arange(len(steps))
     fig, ax = plt.subplots(figsize=(max(5.0, 1.6 * len(steps) + 2), 4.2))
+    shown = []
     for key, lab, mk in (("peak_load_pct", "peak load error (%)", "o-"), ("curve_pct", "curve RMS error (% of peak)", "s-")):
-        ax.plot(x, [s.error[key] for s in steps], mk, label=lab)
+        ys = [s.error[key] for s in steps]
+        ax.plot(x, ys, mk, label=lab)
+        shown += ys
         v = getattr(d.noise, key)
         if d.noise.available and v == v:
             ax.axhline(v, ls="--", lw=0.9, color=ax.lines[-1].get_color(), label=f"replicate scatter: {lab}")
+            shown.append(v)
     ax.set_xticks(x)
     ax.set_xticklabels([s.model.replace("+", "\n+") for s in steps], fontsize=7)
     ax.set_ylabel("error (%)")
     ax.set_xlabel("model (calibrated base, then each accepted effect)")
     ax.set_title("DEM error ladder")
-    ax.set_ylim(bottom=0)
+    ladder_ylim(ax, shown)
+    mark_drops(ax, d, lambda i: steps[i].error["peak_load_pct"])
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()

@@ -19,7 +19,7 @@ from asphalt_dem.fileio import save_figure
 from asphalt_dem.replicates import AT_SCATTER
 
 from . import effects as E
-from .report import _group_label, _plt
+from .report import _group_label, _plt, ladder_ylim, mark_drops
 from .verdict import condition_trends, drop_sentences
 
 
@@ -108,12 +108,15 @@ def plot_ladder(d, path):
     fig, ax = plt.subplots(figsize=(max(5.0, 1.6 * len(steps) + 2), 4.2))
     ax2 = ax.twinx()
     for a, key, lab, mk, col in ((ax, "G_star_pct", f"{t.label} error (%)", "o-", "C0"), (ax2, "phase_deg", "phase error (°)", "s-", "C1")):
-        a.plot(x, [s.error[key] for s in steps], mk, color=col, label=lab)
+        ys = [s.error[key] for s in steps]
+        a.plot(x, ys, mk, color=col, label=lab)
         v = getattr(d.noise, key)
         if d.noise.available and v == v:
             a.axhline(v, ls="--", lw=0.9, color=col, label=f"replicate scatter: {lab}")
+            ys = ys + [v]
         a.set_ylabel(lab, color=col)
-        a.set_ylim(bottom=0)
+        ladder_ylim(a, ys)
+    mark_drops(ax, d, lambda i: steps[i].error["G_star_pct"])
     ax.set_xticks(x)
     ax.set_xticklabels([s.model.replace("+", "\n+") for s in steps], fontsize=7)
     ax.set_xlabel("model (calibrated base, then each accepted effect)")
