@@ -68,6 +68,14 @@ AREA_COMPACTNESS = 1.0
 #: at most this (robust sd): a broader gradation has large single stones that look merged beside small
 #: ones, and area / typical splits them (the polygon packings of tests/imaging/indep.py: spread 0.6-1.0)
 SIGMA_WIDE = 0.6
+#: ... or where the log areas of the single-looking pieces together with the largest stone of each
+#: merged-looking piece (dominant_areas) spread by more than this. A large stone of a broad gradation
+#: nearly always looks merged (a neighbour's fragment on it), so the singles alone miss it and their
+#: spread can be narrow (0.33-0.51 on the polygons at 88-90 % where the stones spread by 0.7-1.0);
+#: the largest-stone estimate has its own scatter (its shape factor is the singles' median), which
+#: widens the spread of narrow packings too: ellipses 0.30-0.64 at 85-90 % (seeds 1-14), polygons
+#: 0.46-1.08, two thirds of them above 0.66
+SIGMA_WIDE_LARGEST = 0.66
 #: the typical area needs at least this many single-looking pieces; fewer: no split
 MIN_SINGLES = 5
 #: over-segmentation score given to every piece of a size-prior split (its cuts are a guess)
@@ -91,6 +99,11 @@ PRIOR_COVERAGE = 0.80
 #: stone on the ellipse packings at 85 %) and the rule split single large stones (+13 % against +9 %
 #: at 85 %, seed 1 of 10); above it pockets are rare and convex clusters common (bench/imaging.py)
 AREA_RULE_COVERAGE = 0.90
+#: separate_grains judges the gradation's spread with the largest stone of each merged-looking piece
+#: (size_prior_split(dominant_spread=True)) below this coverage; above it convex clusters sit among the
+#: single-looking pieces and widen that spread on the narrow ellipse packings too (0.41-0.85 at 93 %,
+#: 0.45-1.18 at 96 %, 8 seeds; at 85-90 % 0.30-0.56 against 0.46-1.08 on the polygons)
+DOMINANT_SPREAD_COVERAGE = 0.925
 #: photos (segment(), split_by_tone) do not use the area rule: their count already overshoots at
 #: 90-93 % (the tone split and PHOTO_K_OFFSET), and the rule added to it (ellipse photos, seeds 1, 3, 4,
 #: 9, 10, 11: mean +6.8 against +2.5 % at 90 %, +11.5 against +8.8 % at 93 %)
@@ -170,11 +183,29 @@ def area_under_score(area, a_typ, ratio_split):
     return np.clip((r - 1.5) / max(ratio_split - 1.5, 1e-6), 0.0, 1.0)
 
 
-def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_offset=0.0, area_rule=True):
+def dominant_areas(g, n, area, under, on_frame, dist):
+    """Per piece (index 0 unused): the area of the largest stone it can hold, ``min(area, c π peak²)``,
+    ``peak`` = the mask's distance-transform maximum inside the piece (the half-width of its widest
+    stone: a merged piece's peak is that of the stone it sits in), ``c`` = the median of
+    area / (π peak²) over the single-looking pieces inside the frame (the stones' own shape factor:
+    1 for disks, about 1.3-2.5 for the elongated polygons). None without single-looking pieces."""
+    pk = np.r_[0.0, np.asarray(ndi.maximum(dist, g, np.arange(1, n + 1)), float)]
+    single = (np.asarray(under, float)[:n + 1] < 0.5) & ~np.asarray(on_frame, bool)[:n + 1] & (area > 0) & (pk > 0)
+    single[0] = False
+    if not single.any():
+        return None
+    c = float(np.median(area[single] / (np.pi * pk[single] ** 2)))
+    return np.minimum(c * np.pi * pk ** 2, area.astype(float))
+
+
+def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_offset=0.0, area_rule=True,
+                     dominant_spread=False):
     """Split the pieces of ``g`` (labels 1..n) that look merged (``under`` ≥ 0.5) and hold at least
     ``min_ratio`` typical stone areas, or (``area_rule``) hold at least :func:`area_split_ratio`
     typical areas whatever their outline, into round(area / typical - k_offset) pieces (module docstring; photos
-    use :data:`PHOTO_K_OFFSET`).
+    use :data:`PHOTO_K_OFFSET`). ``dominant_spread``: judge the gradation's spread on the single-looking
+    pieces *and* the largest stone of each merged-looking one (:func:`dominant_areas`); where it is broad,
+    a piece split by area is cut into its largest stone plus typical ones (module docstring).
 
     Returns (labels 1..m, m, bool per new label: came from a size-prior split, info dict).
     """
@@ -200,13 +231,35 @@ def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_off
     ratio = area / a_typ
     k_all = np.floor(ratio + 0.5 - k_offset).astype(np.int64)
     by_notch = (und >= 0.5) & (ratio >= min_ratio)
-    if ss[1] > SIGMA_WIDE:  # a broad gradation: area / typical does not say how many stones a piece holds
+    spread, a_dom = ss[1], None
+    if dominant_spread:
+        if dist is None:
+            dist = cv2.distanceTransform(np.ascontiguousarray(mask, np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        a_dom = dominant_areas(g, n, area, und, on_frame, dist)
+        merged = by_notch & ~on_frame
+        merged[0] = False
+        if a_dom is not None:
+            la = np.log(np.r_[ss[0], a_dom[merged]])
+            spread = float(1.4826 * np.median(np.abs(la - np.median(la))))
+            info["sigma_log_area_with_largest"] = round(spread, 4)
+    # a broad gradation: area / typical does not say how many stones a piece holds (the largest stones'
+    # spread only switches it on: it is the wider sample, SIGMA_WIDE_LARGEST)
+    broad = ss[1] > SIGMA_WIDE or spread > SIGMA_WIDE_LARGEST
+    if broad:
         by_notch[:] = False
-        info["why_not_by_notch"] = (f"the single-looking pieces' log areas spread by {ss[1]:.2f} > {SIGMA_WIDE}: "
-                                    "a broad gradation, large stones are not split by area")
+        why = (f"the single-looking pieces' log areas spread by {ss[1]:.2f} > {SIGMA_WIDE}" if ss[1] > SIGMA_WIDE else
+               f"the single-looking pieces' and the merged-looking pieces' largest stones' log areas spread by "
+               f"{spread:.2f} > {SIGMA_WIDE_LARGEST}")
+        info["why_not_by_notch"] = why + ": a broad gradation, large stones are not split by area"
     by_area = (ratio >= t_area) if area_rule else np.zeros(n + 1, bool)
     # on area alone (no notch) the piece holds k stones only if it has k typical areas: floor, not round
     k_all = np.where(by_notch, k_all, np.floor(ratio - k_offset).astype(np.int64))
+    if broad and ss[1] <= SIGMA_WIDE and a_dom is not None:
+        # the singles missed the large stones (only their largest stones' spread is broad): their typical
+        # area is a small stone's, and area / typical counts a large stone as several. A piece the area
+        # rule splits holds its largest stone (from its peak) and typical stones in the rest
+        k_dom = 1 + np.floor((area - a_dom) / a_typ - k_offset).astype(np.int64)
+        k_all = np.where(by_notch, k_all, np.minimum(k_all, k_dom))
     cand = np.flatnonzero((by_notch | by_area) & (k_all >= 2))
     cand = cand[cand > 0]
     info["n_split_by_area"] = int(np.count_nonzero(by_area[cand] & ~by_notch[cand]))

@@ -163,7 +163,7 @@ def watershed_split(mask, h_px=H_PX, neck_ratio=NECK_RATIO, smooth_px=0.0):
 
 def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=NECK_RATIO,
                     min_area_px=4, frag_px=30, method="auto", concavity=CONCAVITY, return_scores=False,
-                    size_prior="auto", area_rule="auto", clean=True):
+                    size_prior="auto", area_rule="auto", clean=True, dominant_spread="auto"):
     """Separate touching aggregates of a phase label image into grains.
 
     Parameters
@@ -190,6 +190,10 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
         :func:`imaging._dense.area_split_ratio` typical areas whatever their outline (convex clusters):
         True, False or 'auto' (default: where the stones cover at least
         :data:`imaging._dense.AREA_RULE_COVERAGE`).
+    dominant_spread : with the size prior, judge whether the gradation is broad on the single-looking
+        pieces and the largest stone of each merged-looking piece
+        (:func:`imaging._dense.size_prior_split`): True, False or 'auto' (default: below
+        :data:`imaging._dense.DOMINANT_SPREAD_COVERAGE`).
     clean : drop specks (and, if asked there, fill pin holes) of each phase's mask before splitting it
         (:func:`imaging._clean.clean_mask`; the grains are cut back to the given mask).
 
@@ -199,7 +203,7 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
     grain_phase : int8 (n + 1,), the phase of each grain id (index 0 unused, = 0).
     scores : (with ``return_scores``) dict of arrays (n + 1,).
     """
-    from ._dense import AREA_RULE_COVERAGE, PRIOR_COVERAGE
+    from ._dense import AREA_RULE_COVERAGE, DOMINANT_SPREAD_COVERAGE, PRIOR_COVERAGE
 
     agg = (labels == 2) | (labels == 3)
     coverage = float(agg.sum()) / max(int((labels > 0).sum()), 1)
@@ -208,6 +212,8 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
         size_prior = coverage >= PRIOR_COVERAGE
     if area_rule == "auto":
         area_rule = coverage >= AREA_RULE_COVERAGE
+    if dominant_spread == "auto":
+        dominant_spread = coverage < DOMINANT_SPREAD_COVERAGE
     h = max(h_px, (h_mm / pixel_mm) if (pixel_mm and h_mm) else 0.0)
     grains = np.zeros(labels.shape, np.int32)
     phases = [0]
@@ -230,7 +236,7 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
             clean_info["half_width_px"][str(ph)] = cinfo["half_width_px"]
         if method == "concavity":
             g, sc = split_mask(m, concavity=concavity, h_interior_px=h, frag_px=frag_px, size_prior=size_prior,
-                               area_rule=area_rule)
+                               area_rule=area_rule, dominant_spread=dominant_spread)
         else:
             g = watershed_split(m, h, neck_ratio)
             sc = None
@@ -249,7 +255,9 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
             prior_info.setdefault("sigma_log_area", {})[str(ph)] = sc["size_prior"].get("sigma_log_area")
             if "why_not_by_notch" in sc["size_prior"]:
                 prior_info.setdefault("why_not_by_notch", {})[str(ph)] = sc["size_prior"]["why_not_by_notch"]
-            prior_info.setdefault("sigma_log_area", {})[str(ph)] = sc["size_prior"].get("sigma_log_area")
+            if "sigma_log_area_with_largest" in sc["size_prior"]:
+                prior_info.setdefault("sigma_log_area_with_largest", {})[str(ph)] = \
+                    sc["size_prior"]["sigma_log_area_with_largest"]
             if "why_not" in sc["size_prior"]:
                 prior_info.setdefault("why_not", {})[str(ph)] = sc["size_prior"]["why_not"]
         if min_area_px > 1:
@@ -719,7 +727,7 @@ def _union_labels(g, n, pa, pb, merge):
 
 
 def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_PX, frag_px=30, rho=None,
-               size_prior=True, area_rule=False):
+               size_prior=True, area_rule=False, dominant_spread=False):
     """Split a binary aggregate mask into grains, also where they are packed densely.
 
     1. **Markers**: the regional maxima of the distance transform with a dynamic of at least ``h_px``
@@ -771,7 +779,7 @@ def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_P
     under = under_seg_scores(g3, m3, mask, rho)
     sc = {"over_seg": over, "under_seg": under, "rho_px": rho}
     if size_prior:
-        g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist, 0.0, area_rule)
+        g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist, 0.0, area_rule, dominant_spread)
     sc["over_seg"] = np.maximum(sc["over_seg"], fragment_scores(g3, m3, dist))
     return g3, sc
 
@@ -797,12 +805,12 @@ def fragment_scores(g, m, dist):
     return out
 
 
-def _apply_size_prior(g, m, mask, sc, rho, dist, k_offset=0.0, area_rule=False):
+def _apply_size_prior(g, m, mask, sc, rho, dist, k_offset=0.0, area_rule=False, dominant_spread=False):
     """:func:`imaging._dense.size_prior_split` on a concavity split, with its scores carried over."""
     from ._dense import PRIOR_OVER_SCORE, area_under_score, size_prior_split
 
     g2, m2, flag, info = size_prior_split(g, m, mask, sc["under_seg"], dist=dist, k_offset=k_offset,
-                                          area_rule=area_rule)
+                                          area_rule=area_rule, dominant_spread=dominant_spread)
     sc = dict(sc, size_prior=info)
     if m2 == m:
         sc["size_prior_split"] = np.zeros(m + 1, bool)

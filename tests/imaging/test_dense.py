@@ -237,3 +237,76 @@ def test_broad_gradation_keeps_large_stones_whole(monkeypatch):
         monkeypatch.undo()
         assert abs(n_on - n_true) <= 0.20 * n_true, (seed, n_on, n_true)
         assert abs(n_on - n_true) < abs(n_off - n_true), (seed, n_on, n_off, n_true)
+
+
+def _squares_of(sides_single, sides_big, big_rows=1):
+    """Label image: single squares of the given sides in one row, then squares (or rows of
+    ``big_rows`` touching squares, notched where they meet) of ``sides_big``. Returns (mask, pieces,
+    n, under): ``under`` 1 for the pieces of the second row (they look merged), 0 for the singles."""
+    width = sum(s + 20 for s in sides_single) + sum(big_rows * s + 20 for s in sides_big) + 40
+    lab = np.ones((max(sides_big + sides_single) + 40, width), np.uint8)
+    c = 20
+    for s in sides_single:
+        lab[20:20 + s, c:c + s] = 2
+        c += s + 20
+    for s in sides_big:
+        lab[20:20 + s, c:c + big_rows * s] = 2
+        for j in range(1, big_rows):  # a flat shared edge, notched at its top end (mortar wedge)
+            x = c + j * s
+            for d in range(4):
+                lab[20 + d, x - 4 + d:x + 4 - d] = 1
+        c += big_rows * s + 20
+    mask, cc, n = _pieces(lab)
+    under = np.zeros(n + 1)
+    under[len(sides_single) + 1:] = 1.0
+    return mask, cc, n, under
+
+
+def test_large_stones_that_look_merged_reveal_a_broad_gradation():
+    # eight single stones of 30-44 px sides (log-area spread ~0.3: narrow) and eight large stones of
+    # 70-110 px that each look merged (a neighbour's fragment, a notch: under = 1). The singles alone
+    # say "one size", and area / typical cuts each large stone into 3-9 pieces; their peaks say each
+    # holds one stone of its own size, the spread of singles and largest stones is broad, and none
+    # is split (the behaviour of a broad gradation, SIGMA_WIDE)
+    from imaging._dense import SIGMA_WIDE, SIGMA_WIDE_LARGEST
+
+    mask, cc, n, under = _squares_of(list(range(30, 46, 2)), list(range(70, 111, 5))[:8])
+    _, m_old, _, info_old = size_prior_split(cc, n, mask, under)
+    _, m_new, _, info_new = size_prior_split(cc, n, mask, under, dominant_spread=True)
+    assert info_new["sigma_log_area"] == info_old["sigma_log_area"] < SIGMA_WIDE
+    assert m_old >= n + 8 * 2  # every large stone cut into at least three
+    assert info_new["sigma_log_area_with_largest"] > SIGMA_WIDE_LARGEST
+    assert m_new == n and "why_not_by_notch" in info_new
+
+
+def test_typical_stones_sharing_a_flat_edge_are_still_split():
+    # the same singles, and eight pieces that are rows of two or three stones of the singles' size
+    # sharing flat edges (notched at one end): each piece's peak is one stone's, the spread stays
+    # narrow, and the size prior cuts them as before
+    from imaging._dense import SIGMA_WIDE_LARGEST
+
+    singles = list(range(30, 46, 2))
+    for rows in (2, 3):
+        mask, cc, n, under = _squares_of(singles, [38, 40, 42, 38, 40, 42, 38, 40], big_rows=rows)
+        _, m_old, _, _ = size_prior_split(cc, n, mask, under)
+        _, m_new, _, info = size_prior_split(cc, n, mask, under, dominant_spread=True)
+        assert info["sigma_log_area_with_largest"] <= SIGMA_WIDE_LARGEST
+        assert m_new == m_old >= n + 8 * (rows - 1)  # every row cut, into at least its stones
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_polygons_at_90_percent_are_not_cut_by_a_small_typical_area(seed):
+    # crushed-stone polygons of a wide size range (indep.polygon_mosaic, clean mask) at 90 %: on these
+    # seeds (the bench's, used to find the cause) the single-looking pieces spread by 0.33 / 0.47 only,
+    # the size prior took the small stones' area as typical and cut large stones into many (+51 / +58 %);
+    # with the largest stones of the merged-looking pieces in the spread the count is within +-20 %
+    from indep import polygon_mosaic
+
+    g, mask, _ = polygon_mosaic(400, 400, 0.90, seed=seed, noise=False)
+    lab = np.where(mask > 0, 2, 1).astype(np.uint8)
+    n_true = int(g.max())
+    n_new, sc = _count(lab)
+    n_old, _ = _count(lab, dominant_spread=False)
+    assert n_old > 1.3 * n_true, (n_old, n_true)  # the failure this guards against
+    assert abs(n_new - n_true) <= 0.20 * n_true, (n_new, n_true)
+    assert "sigma_log_area_with_largest" in sc["size_prior"]
