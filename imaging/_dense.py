@@ -32,7 +32,14 @@ of the single stones spans more than a factor 2.2 in area), a large single stone
 was cut into as many pieces: on the crushed-stone polygon packings (tests/imaging/indep.py, spread
 0.6-1.0) +44 % at 85 % coverage, 8 seeds. There, pieces that look merged are not split by area (the
 area rule for convex clusters still applies), and the JSON says so (``why_not_by_notch``); on the
-ellipse and mosaic packings (spread 0.25-0.55 below 93 %) nothing changes.
+ellipse and mosaic packings (spread 0.25-0.55 below 93 %) nothing changes. The singles alone can miss
+the broad gradation: a large stone nearly always looks merged (a neighbour's fragment on it), so the
+single-looking pieces are the small stones and spread narrowly (0.33-0.51 on the polygons at 88-90 %
+where the stones spread by 0.7-1.0; the size prior then cut large stones into many: +50 ... +63 %).
+With ``dominant_spread`` (separate_grains below DOMINANT_SPREAD_COVERAGE) each merged-looking piece
+adds the area of the largest stone it can hold (:func:`dominant_areas`: from its distance-transform
+peak) to the sample; a spread above SIGMA_WIDE_LARGEST also makes the gradation broad, and then a
+piece the area rule splits is cut into its largest stone plus typical ones.
 
 The cuts inside a cluster are a guess about where its contacts are; the count is what it gets right
 on the test packings (tests/imaging/test_dense.py). The pieces of such a split carry an
