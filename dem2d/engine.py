@@ -372,7 +372,8 @@ class System:
         if np.any(m):
             Q = P[m]
             out[m] = soft.cohesive_stored(self.dn[m], self.ds[m], self.kap[m], Q[:, prm.C_TN], Q[:, prm.C_TS],
-                                          Q[:, soft.C_DCN], Q[:, soft.C_DCS], Q[:, soft.C_SHAPE])
+                                          Q[:, soft.C_DCN], Q[:, soft.C_DCS], Q[:, soft.C_SHAPE],
+                                          Q[:, soft.C_PSI], Q[:, soft.C_XEND])
         return out
 
     def damage(self):

@@ -27,7 +27,7 @@ from numba import prange
 
 from asphalt_dem.jit import njit, pnjit
 
-from .contacts.softening import C_DCN, C_DCS, C_P, C_SHAPE, C_XEND, soft_step
+from .contacts.softening import C_DCN, C_DCS, C_P, C_PSI, C_SHAPE, C_XEND, soft_step
 from .contacts import NSTATE_MAX
 from .params import C_CORE, C_KN, C_ONE, C_KS, C_MU, C_ROW_N as RN, C_ROW_S as RS, C_TN, C_TS
 
@@ -144,7 +144,8 @@ def _make_run_steps(rows):
                             fs_tr = fs1
                             fn1, fs1, dn1, ds1, kap1, broken, smode, wk = soft_step(
                                 fn0, fs0, fn1, fs1, dn[c], ds[c], kap[c], P[q, RN + 1], P[q, RS + 1], P[q, C_TN],
-                                P[q, C_TS], P[q, C_DCN], P[q, C_DCS], P[q, C_SHAPE], P[q, C_P], P[q, C_XEND])
+                                P[q, C_TS], P[q, C_DCN], P[q, C_DCS], P[q, C_SHAPE], P[q, C_P], P[q, C_XEND],
+                                P[q, C_PSI])
                             # the law carries the series force; its states step with the corrected force and
                             # the increment less the element's opening (where the element did not move, the
                             # force is the law's own: the bond stays bitwise the brittle one)

@@ -45,9 +45,9 @@ CLASS_ID = {c: i for i, c in enumerate(CLASSES)}
 #: 12 friction, 13/14 tensile/shear bond strength (N), 15-19 the softening bond (contacts/softening.py: shape,
 #: δcn, δcs, mixed-mode exponent, κ_end; shape 0 = brittle), 20 the hard core's overlap fraction
 #: (contacts/core.py; 1e300: none), then the law's rheology.discrete row per direction (normal, shear: NCOEF
-#: numbers each). Column 0 (C_ONE) is 1 where both rows have the one-state form
+#: numbers each). Column 9 (softening.C_PSI) holds the bridging knee's force ratio ψ of a ``bridging`` bond. Column 0 (C_ONE) is 1 where both rows have the one-state form
 #: (rheology.discrete.one_state_form: at most one state, no Δu term; linear, burgers, spring+burgers), which
-#: the kernel steps on a straight line; other rows take its loop over the states. Columns 1-9 are free (the
+#: the kernel steps on a straight line; other rows take its loop over the states. Columns 1-8 are free (the
 #: law's five numbers before the rows; kept free so that the named columns kept their positions).
 C_ONE = 0
 C_KN, C_KS, C_MU, C_TN, C_TS = 10, 11, 12, 13, 14
@@ -315,6 +315,10 @@ def rap_friction(d, rap_pct):
     return None if t is None else float(np.interp(rap_pct, *t))
 
 
+#: the keys of the ``bridging`` softening (contacts/softening.py): the knee's force ratio ψ and the tail's end
+BRIDGING_KEYS = ("bridging_force_ratio", "bridging_opening_m")
+
+
 def _check_softening(c, name, path):
     """The softening keys of a class (the snap-back minimum needs the bond radius: build_table checks it)."""
     from .contacts import softening as soft
@@ -329,6 +333,23 @@ def _check_softening(c, name, path):
             if k == "mixed_mode_exponent" and v < 1:
                 raise InputError(f"mixed_mode_exponent {v} must be at least 1", path=path,
                                  field=f"classes.{name}.{k}", fix="use 2 (quadratic onset) or more")
+    for k in BRIDGING_KEYS:
+        if k in c:
+            v = _num(c[k], f"classes.{name}.{k}", path, positive=(k == "bridging_opening_m"))
+            if k == "bridging_force_ratio" and not v < 1.0:
+                raise InputError(f"bridging_force_ratio {v} must be below 1 (the knee's force / the strength)",
+                                 path=path, field=f"classes.{name}.{k}", fix="use 0 (no tail) to about 0.5")
+            if sh != "bridging":
+                raise InputError(f"{k} is a key of the 'bridging' softening, not of '{sh}'", path=path,
+                                 field=f"classes.{name}.{k}", fix='set "softening": "bridging" or drop the key')
+    if sh == "bridging":
+        for k in BRIDGING_KEYS:
+            if k not in c:
+                raise InputError(f"softening 'bridging' needs {k}", path=path, field=f"classes.{name}.{k}",
+                                 fix=("give the knee's force ratio ψ (0 to < 1; 0 = the bilinear bond)"
+                                      if k == "bridging_force_ratio" else
+                                      "give the normal cohesive opening (m) where the tail ends, at least the "
+                                      "first branch's δc = 2 G_f/strength"))
     if sh == "none":
         return
     if "fracture_energy_J_m2" not in c:
@@ -487,8 +508,24 @@ def _soft_columns(row, d, name, r_bond, thickness_m, rap_pct):
                              f"(below it the bond snaps back in series with the law's instantaneous stiffness; bond radius "
                              f"{r_bond * 1e3:.4g} mm)", path=d.get("name"), field=f"classes.{name}.{key}",
                              fix=f"give at least {Gmin:.6g} J/m² (that value is the brittle bond)")
+    dcn = soft.critical_opening(GI, Ft, area, shape)
+    xend = soft.KAPPA_END.get(shape, 1.0)
+    psi = 0.0
+    if shape == soft.SHAPES["bridging"]:
+        c = d["classes"][name]
+        psi = float(c["bridging_force_ratio"])
+        w = float(c["bridging_opening_m"])
+        if w < dcn * (1 - 1e-12):
+            raise InputError(f"bridging_opening_m {w:.6g} m ends the tail before the first branch's opening "
+                             f"{dcn:.6g} m (the tail would be steeper than the first branch)", path=d.get("name"),
+                             field=f"classes.{name}.bridging_opening_m",
+                             fix=f"give at least {dcn:.6g} m (that value is the bilinear bond)")
+        xend = max(w / dcn, 1.0)
+        if psi == 0.0 or xend == 1.0:  # the nulls: the tail lies on the first branch, the bilinear law (bitwise)
+            shape, psi, xend = soft.SHAPES["bilinear"], 0.0, 1.0
     row[soft.C_SHAPE] = shape
-    row[soft.C_DCN] = soft.critical_opening(GI, Ft, area, shape)
+    row[soft.C_DCN] = dcn
     row[soft.C_DCS] = soft.critical_opening(GII, Ts, area, shape)
     row[soft.C_P] = pexp
-    row[soft.C_XEND] = soft.KAPPA_END[shape]
+    row[soft.C_XEND] = xend
+    row[soft.C_PSI] = psi
