@@ -7,7 +7,8 @@
 ``stiffness+strength+softening``). CASE = ``LANE:LTOA:SEED`` plus any of ``:model=base`` (the brittle base
 instead of the softened model), ``:rate=F`` (plate rate × F), ``:gf=F`` (every softening class's G_f × F),
 ``:shape=exponential`` (the softening law), ``:stiff=F`` (binder → mortar factor × F), ``:binder=LANE,PAV``
-(another binder sweep). Each case is one DEM run (a condition's replicates share their run settings), cached
+(another binder sweep), ``:bridge=PSI,W_MM`` (the ``bridging`` effect on top of the model: its knee's force ratio ψ
+and the tail's end in mm of contact opening, dem2d/contacts/softening.py). Each case is one DEM run (a condition's replicates share their run settings), cached
 by content under ``DIR`` (sections under DIR/../sections); printed and written: peak, displacement at peak,
 the row's errors, the post-peak travel, the dissipation by kind. Data from ../shared (GPL-3.0, read only).
 Example (the doc's seeds table): ``... 1:0:2 1:0:3 1:0:4 1:0:2:model=base``.
@@ -81,11 +82,18 @@ def main(argv=None):
         bkey = tuple(map(int, c["binder"].split(","))) if "binder" in c else (lane, S.PAV_FOR[c["ltoa"]])
         st = S.start_params(bnd[bkey], factor=S.MORTAR_FACTOR0 * float(c.get("stiff", 1.0)))
         pk = Problem(ds, st, runner, test=S.pooled_itt(ds, S.ITT_OPTIONS))
-        f = base_f if c.get("model") == "base" else soft_f
-        model = pk.model(["stiffness", "strength"] if c.get("model") == "base" else
-                         ["stiffness", "strength", "softening"])
+        f = dict(base_f if c.get("model") == "base" else soft_f)
+        toks = ["stiffness", "strength"] if c.get("model") == "base" else ["stiffness", "strength", "softening"]
+        if "bridge" in c:
+            from diagnose.dem.effects import bridging as B
+
+            psi, w_mm = map(float, c["bridge"].split(","))
+            B.TAIL_OPENING_M = w_mm * 1e-3  # this case's tail (the jobs are resolved just below)
+            toks.append("bridging")
+            f["bridging_force_ratio"] = psi
+        model = pk.model(toks)
         jobs = []
-        for j in pk.jobs(model, [math.log(f[n]) for n in model.names]):
+        for j in pk.jobs(model, [math.log(f[p.name]) if p.log_factor else f[p.name] for p in model.params]):
             prm, stg = j.params, j.settings
             if "gf" in c or "shape" in c:
                 prm = copy.deepcopy(prm)
@@ -110,7 +118,13 @@ def main(argv=None):
         r0 = rr[0]
         report.append({"case": c, "row": row, "dissipated_by_kind_J_m2": r0.get("dissipated_by_kind_J_m2"),
                        "curve": {"d": r0.get("displacement_mm"), "f": r0.get("load_kN")},
-                       "gf": S.fracture_energies(js[0].params)})
+                       "gf": S.fracture_energies(js[0].params),
+                       # each softening class's first-branch opening δc = 2 G_f / strength (mm), and its tail's
+                       # end where it bridges (mm of contact opening)
+                       "dc_mm": {k: 2e3 * float(v["fracture_energy_J_m2"]) / float(v["tensile_strength_Pa"])
+                                 for k, v in js[0].params["classes"].items() if "fracture_energy_J_m2" in v},
+                       "tail_mm": {k: 1e3 * float(v["bridging_opening_m"])
+                                   for k, v in js[0].params["classes"].items() if "bridging_opening_m" in v}})
         if row.get("peak_load_error_pct") is None:
             print(c, "refused:", row.get("refused"), flush=True)
             continue

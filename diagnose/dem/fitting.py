@@ -163,10 +163,11 @@ class Model:
 
     def resolved(self, start, theta, conditions):
         """The parameter set of one run; ``late`` effects (softening: G_f relative to the strength and
-        stiffness they meet) are applied after all others."""
+        stiffness they meet) are applied after all others, in the order of their ``late`` rank (bridging, 2,
+        after softening, True = 1: its tail follows the first branch that softening sets)."""
         p = E.copy_params(start)
         v = self.values(theta)
-        for e in sorted(self.effects, key=lambda e: bool(getattr(e, "late", False))):
+        for e in sorted(self.effects, key=lambda e: int(getattr(e, "late", 0))):
             p = e.apply(p, v, conditions)
         return p
 
