@@ -54,6 +54,7 @@ def main(argv=None):
     ap.add_argument("--cache", required=True)
     ap.add_argument("--json", required=True)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--plot", help="PNG: each case's curve, one panel per lane, ageing and section, over the lab's points")
     ap.add_argument("cases", nargs="+")
     a = ap.parse_args(argv)
     from diagnose.dem import Runner
@@ -136,8 +137,45 @@ def main(argv=None):
               "| travel", [round(v["model"], 2) for v in pp.values()], "lab", [round(v["lab"], 2) for v in pp.values()],
               "| dissipated", {k: round(v) for k, v in (r0.get("dissipated_by_kind_J_m2") or {}).items()}, flush=True)
     Path(a.json).write_text(json.dumps(report))
+    if a.plot:
+        plot(report, norm, stats, a.plot)
     print("wall %.0f s" % (time.time() - t0))
     return 0
+
+
+def plot(report, norm, stats, path):
+    from asphalt_dem.fileio import save_figure
+    from asphalt_dem.plotting import pyplot
+
+    plt = pyplot()
+    lab = {e["specimen"]: e for e in norm}
+    panels = sorted({(r["case"]["lane"], r["case"]["ltoa"], r["case"]["seed"]) for r in report})
+    nc = min(4, len(panels))
+    nr = (len(panels) + nc - 1) // nc
+    fig, axs = plt.subplots(nr, nc, figsize=(4.5 * nc, 3.6 * nr), squeeze=False)
+    for ax, key in zip(axs.ravel(), panels):
+        for r in report:
+            c = r["case"]
+            if (c["lane"], c["ltoa"], c["seed"]) != key or not r["curve"]["d"]:
+                continue
+            what = ", ".join(f"{k} {v}" for k, v in c.items() if k not in ("lane", "ltoa", "seed")) or "the model"
+            ax.plot(r["curve"]["d"], r["curve"]["f"], lw=0.9, label=what)
+        for k, sid in enumerate(stats[key[:2]]["specimens"]):
+            e = lab[sid]
+            ax.plot([0, e["peak_mm"]] + [e["post_mm"][q] for q in (85, 75, 65)],
+                    [0, e["peak_kN"]] + [e["post_kN"][q] for q in (85, 75, 65)], "o:", color="k", ms=3, lw=0.5,
+                    label="lab points" if k == 0 else None)
+        ax.set_title(f"lane {key[0]} {'LTOA' if key[1] else 'STOA'}, section {key[2]}", fontsize=9)
+        ax.set_xlabel("plate travel (mm, 152.4 mm specimen)")
+        ax.set_ylabel("load (kN, 62 mm thick)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6)
+    for ax in axs.ravel()[len(panels):]:
+        ax.set_visible(False)
+    fig.suptitle("IDEAL-CT probes (bench/itt_vs_lab_probes.py): DEM curves, one change each, and the lab's points")
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

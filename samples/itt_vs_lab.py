@@ -59,6 +59,10 @@ TRAVEL_FACTOR = 1.3
 #: strength) and G_f = SOFT_RATIO0 × the snap-back minimum (diagnose.dem's softening_ratio; 1 = brittle)
 SOFT_STRENGTH0 = 0.8
 SOFT_RATIO0 = 20.0
+#: start of the bridging step's knee force ratio ψ (diagnose.dem's bridging_force_ratio; 0 = no tail): from the
+#: null its one-sided difference step is the fit's only information, so the step starts inside (docs/itt_vs_lab.md
+#: "Crack bridging": the probes at the softened calibration, ψ 0.1-0.3)
+BRIDGE_PSI0 = 0.1
 
 
 def log(msg):
@@ -347,6 +351,10 @@ def main(argv=None):
                          "side by side under one plate travel (seeds 1..N of its lane; dem2d.idealct.parallel_slices): the rows in 'slices' "
                          "(no refit; 0: off)")
     ap.add_argument("--no-size-effect", action="store_true")
+    ap.add_argument("--no-bridging", action="store_true",
+                    help="no third step (stiffness+strength+softening+bridging: the bonds' softening tail, crack bridging)")
+    ap.add_argument("--bridging-start", type=float, default=BRIDGE_PSI0,
+                    help="start of the bridging step's knee force ratio ψ (bridging_force_ratio)")
     ap.add_argument("--pav40", action=argparse.BooleanOptionalAction, default=False,
                     help="also run every LTOA row with the 40 h PAV binder (a sensitivity)")
     a = ap.parse_args(argv)
@@ -385,6 +393,8 @@ def main(argv=None):
 
             if "softening" in E.known():
                 ladder.append(["stiffness", "strength", "softening"])
+                if "bridging" in E.known() and not a.no_bridging:
+                    ladder.append(["stiffness", "strength", "softening", "bridging"])
             else:
                 # no softening effect to fit: the base refitted with softening bonds whose fracture energy is
                 # the lab's own (lane 1 STOA mean), a measured number, not a fitted one
@@ -477,6 +487,10 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
             th0[model.names.index("strength")] += math.log(a.softening_strength)
         log(f"{'+'.join(tokens)}: start softening_ratio {a.softening_start:g}, strength × {a.softening_strength:g} "
             "of the base's")
+    if "bridging_force_ratio" in model.names and "bridging_force_ratio" not in (prev or {}).get("theta", {}):
+        th0[model.names.index("bridging_force_ratio")] = a.bridging_start
+        log(f"{'+'.join(tokens)}: start bridging_force_ratio {a.bridging_start:g} (tail to "
+            f"{__import__('diagnose.dem.effects.bridging', fromlist=['x']).TAIL_OPENING_M * 1e3:g} mm of opening)")
     if soft and a.softening_iter <= 0 and prev is not None:
         # the base's factors kept: the step shows what the softening bonds alone change
         log(f"{name}: the base's factors kept (no refit)")
@@ -673,10 +687,17 @@ def assemble(report, steps, stats, t_start):
     if not steps:
         return out
     miss, verdict = missing(steps, stats)
-    # the rows are the final model's: the base, plus softening only when the ladder accepted it
-    final = steps[1] if len(steps) > 1 and "softening" in miss and steps[1].get("accepted_by_ladder", True) else steps[0]
-    if len(steps) > 1 and final is steps[0]:
-        verdict += f"; the rows are the base's ({steps[0]['model']}), the softening step is in 'ladder'"
+    # the rows are the final model's: the base, plus each later step only while the ladder accepted the ones before
+    final = steps[0]
+    for st in steps[1:]:
+        new = [t for t in st["tokens"] if t not in final["tokens"]]
+        if new and all(t in miss for t in new) and st.get("accepted_by_ladder", True):
+            final = st
+        else:
+            break
+    if len(steps) > 1 and final is not steps[-1]:
+        verdict += (f"; the rows are {final['model']}'s, the later step(s) "
+                    f"{', '.join(s['model'] for s in steps[steps.index(final) + 1:])} are in 'ladder'")
     rows = []
     for r in final["rows"]:
         row = {k: r.get(k) for k in ("lane", "ltoa", "role", "peak_load_error_pct", "displacement_at_peak_error_pct",
@@ -742,6 +763,23 @@ def missing(steps, stats):
             miss.append("softening")
             words.append("the ladder's softening step was not run (--no-softening, or no softening bonds on "
                          "this branch): the effect is named from its signature")
+        # a later step (bridging after softening) is named when it lowers the calibration's post-peak error beyond
+        # the scatter again, from the step it extends, which must itself have been named
+        prev = steps[1] if len(steps) > 1 and "softening" in miss else None
+        for st in steps[2:]:
+            new = [t for t in st["tokens"] if t not in (prev or st)["tokens"]]
+            if prev is None or not new:
+                break
+            ep = next(r for r in prev["rows"] if r["role"] == "calibration").get("post_peak_displacement_error_pct")
+            e2 = next(r for r in st["rows"] if r["role"] == "calibration").get("post_peak_displacement_error_pct")
+            if ep is not None and e2 is not None and ep - e2 > noise:
+                miss.extend(new)
+                words.append(f"with {' and '.join(new)} on top ({st['model']}) it falls to {e2:.0f} %")
+                prev = st
+            else:
+                words.append(f"{' and '.join(new)} on top ({st['model']}) does not bring it down beyond the scatter "
+                             f"({'no result' if e2 is None else f'{e2:.0f} %'} against {ep if ep is None else round(ep)} %)")
+                break
     return miss, "; ".join(words) if words else "the calibrated base explains the post-peak within the scatter"
 
 
@@ -758,7 +796,7 @@ def plot(steps, stats, out, lab_by_id):
     for ax, key in zip(axs.T.ravel(), sorted(stats)):
         lane, ltoa = key
         tag = f"lane{lane}_{'LTOA' if ltoa else 'STOA'}"
-        for s, color in zip(steps, ("tab:red", "tab:blue")):
+        for s, color in zip(steps, ("tab:red", "tab:blue", "tab:green")):
             for k, c in enumerate(s["per_specimen"][tag]["curves"]):
                 if c["displacement_mm"]:
                     ax.plot(c["displacement_mm"], c["load_kN"], color=color, lw=0.8, alpha=0.7,
