@@ -772,15 +772,41 @@ def missing(steps, stats):
                 break
             ep = next(r for r in prev["rows"] if r["role"] == "calibration").get("post_peak_displacement_error_pct")
             e2 = next(r for r in st["rows"] if r["role"] == "calibration").get("post_peak_displacement_error_pct")
-            if ep is not None and e2 is not None and ep - e2 > noise:
+            z = resolved_z(st, new)
+            b0, b1 = prev["calibration"].get("bic"), st["calibration"].get("bic")
+            dbic = f", ΔBIC {b1 - b0:+.1f}" if b0 is not None and b1 is not None else ""
+            zs = ", ".join(f"{n} {v:.3g} ± {se:.2g} (z {zz:.1f})" for n, (v, se, zz) in z.items())
+            if ep is not None and e2 is not None and ep - e2 > noise and all(zz >= 2.0 for _, _, zz in z.values()):
                 miss.extend(new)
-                words.append(f"with {' and '.join(new)} on top ({st['model']}) it falls to {e2:.0f} %")
+                words.append(f"with {' and '.join(new)} on top ({st['model']}) it falls to {e2:.0f} % ({zs}{dbic})")
                 prev = st
+            elif ep is not None and e2 is not None and ep - e2 > noise:
+                words.append(f"{' and '.join(new)} on top ({st['model']}) lowers it to {e2:.0f} %{dbic}, but its "
+                             f"parameter is not resolved from its null ({zs}; named only at z ≥ 2): not named")
+                break
             else:
                 words.append(f"{' and '.join(new)} on top ({st['model']}) does not bring it down beyond the scatter "
                              f"({'no result' if e2 is None else f'{e2:.0f} %'} against {ep if ep is None else round(ep)} %)")
                 break
     return miss, "; ".join(words) if words else "the calibrated base explains the post-peak within the scatter"
+
+
+def resolved_z(step, tokens):
+    """{parameter: (fitted value, its standard error, |value − null| / SE)} of the effects ``tokens`` in a ladder
+    step's calibration (fitted units: a log factor's SE is the public SE over the factor)."""
+    from diagnose.dem import effects as E
+
+    cal = step["calibration"]
+    out = {}
+    for t in tokens:
+        for prm in E.make(t).params:
+            v = step["theta"].get(prm.name)
+            se = (cal.get("stderr") or {}).get(prm.name)
+            if v is None or se is None:
+                continue
+            se = se / math.exp(v) if prm.log_factor else se
+            out[prm.name] = (float(v), float(se), abs(v - prm.null) / se if se > 0 else math.inf)
+    return out
 
 
 def _short(row):
