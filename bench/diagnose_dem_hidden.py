@@ -77,9 +77,10 @@ STRONG = {
     "interface:rap-stronger": ("rap", ["interface:rap"], {"rap_mortar_strength": L(3.0)}, (1.3, 0.8), 0.02, 29),
 }
 #: effects added after the matrix was fixed (``--only NAME``; not in the default matrix, whose numbers the docs
-#: keep): crack bridging, the bonds' softening tail at ψ = 0.3 of the strength to the effect's default tail end
+#: keep): crack bridging, the bonds' softening tail at ψ = 0.3 (and 0.1) of the strength to the effect's default tail end
 MORE = {
     "bridging": ("rap", ["bridging"], {"bridging_force_ratio": 0.3}, (0.7, 1.3), 0.02, 20),
+    "bridging-weak": ("rap", ["bridging"], {"bridging_force_ratio": 0.1}, (0.7, 1.3), 0.02, 21),
 }
 ALL_SETS = {**SETS, **STRONG, **MORE}
 
