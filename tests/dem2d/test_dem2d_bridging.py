@@ -185,7 +185,7 @@ def _itt_params(shape, psi=0.0, w_m=0.0):
 def test_itt_with_bridging_bonds_closes_its_energy_budget():
     """A 20 mm ITT, every class softening at G_f = 4 G_min, bilinear and with bridged mortar-bearing bonds
     (ψ = 0.3, tail to 0.05 mm of opening): the bridged budget closes within 1 %, the tails' work is in the
-    cohesive dissipation (more of it than the bilinear run's). (The post-peak of this small disc hardly moves:
+    cohesive dissipation (more of it than the bilinear run's), and bonds sit on their tails at the end. (The post-peak of this small disc hardly moves:
     peak 2.01 → 2.28, travel from the peak to 65 % 0.0051 → 0.0059 mm; docs/itt_vs_lab.md "Crack bridging".)"""
     from dem2d.fixture import make_disc_specimen
     from dem2d.itt import run_itt
@@ -196,6 +196,8 @@ def test_itt_with_bridging_bonds_closes_its_energy_budget():
         s, r = run_itt(sp, None, params=p, progress=False, stop_fraction=0.6)
         out.append(s)
     s0, s1 = out
+    # bonds still carrying load on their tails at the end (κ beyond the bilinear end, 1, and still bonded)
+    assert np.count_nonzero((r.sys.kap > 1.0) & (r.sys.cflag == 1)) > 0
     assert s1["energy"]["closure_pct"] < 1.0
     assert 0 < s1["energy"]["fracture_J"] < s1["energy"]["contact_dissipation_J"]
     assert s1["energy"]["fracture_J"] > s0["energy"]["fracture_J"]
