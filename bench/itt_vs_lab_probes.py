@@ -7,7 +7,8 @@
 ``stiffness+strength+softening``). CASE = ``LANE:LTOA:SEED`` plus any of ``:model=base`` (the brittle base
 instead of the softened model), ``:rate=F`` (plate rate × F), ``:gf=F`` (every softening class's G_f × F),
 ``:shape=exponential`` (the softening law), ``:stiff=F`` (binder → mortar factor × F), ``:binder=LANE,PAV``
-(another binder sweep). Each case is one DEM run (a condition's replicates share their run settings), cached
+(another binder sweep), ``:bridge=PSI,W_MM`` (the ``bridging`` effect on top of the model: its knee's force ratio ψ
+and the tail's end in mm of contact opening, dem2d/contacts/softening.py). Each case is one DEM run (a condition's replicates share their run settings), cached
 by content under ``DIR`` (sections under DIR/../sections); printed and written: peak, displacement at peak,
 the row's errors, the post-peak travel, the dissipation by kind. Data from ../shared (GPL-3.0, read only).
 Example (the doc's seeds table): ``... 1:0:2 1:0:3 1:0:4 1:0:2:model=base``.
@@ -53,6 +54,7 @@ def main(argv=None):
     ap.add_argument("--cache", required=True)
     ap.add_argument("--json", required=True)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--plot", help="PNG: each case's curve, one panel per lane, ageing and section, over the lab's points")
     ap.add_argument("cases", nargs="+")
     a = ap.parse_args(argv)
     from diagnose.dem import Runner
@@ -81,11 +83,18 @@ def main(argv=None):
         bkey = tuple(map(int, c["binder"].split(","))) if "binder" in c else (lane, S.PAV_FOR[c["ltoa"]])
         st = S.start_params(bnd[bkey], factor=S.MORTAR_FACTOR0 * float(c.get("stiff", 1.0)))
         pk = Problem(ds, st, runner, test=S.pooled_itt(ds, S.ITT_OPTIONS))
-        f = base_f if c.get("model") == "base" else soft_f
-        model = pk.model(["stiffness", "strength"] if c.get("model") == "base" else
-                         ["stiffness", "strength", "softening"])
+        f = dict(base_f if c.get("model") == "base" else soft_f)
+        toks = ["stiffness", "strength"] if c.get("model") == "base" else ["stiffness", "strength", "softening"]
+        if "bridge" in c:
+            from diagnose.dem.effects import bridging as B
+
+            psi, w_mm = map(float, c["bridge"].split(","))
+            B.TAIL_OPENING_M = w_mm * 1e-3  # this case's tail (the jobs are resolved just below)
+            toks.append("bridging")
+            f["bridging_force_ratio"] = psi
+        model = pk.model(toks)
         jobs = []
-        for j in pk.jobs(model, [math.log(f[n]) for n in model.names]):
+        for j in pk.jobs(model, [math.log(f[p.name]) if p.log_factor else f[p.name] for p in model.params]):
             prm, stg = j.params, j.settings
             if "gf" in c or "shape" in c:
                 prm = copy.deepcopy(prm)
@@ -110,7 +119,13 @@ def main(argv=None):
         r0 = rr[0]
         report.append({"case": c, "row": row, "dissipated_by_kind_J_m2": r0.get("dissipated_by_kind_J_m2"),
                        "curve": {"d": r0.get("displacement_mm"), "f": r0.get("load_kN")},
-                       "gf": S.fracture_energies(js[0].params)})
+                       "gf": S.fracture_energies(js[0].params),
+                       # each softening class's first-branch opening δc = 2 G_f / strength (mm), and its tail's
+                       # end where it bridges (mm of contact opening)
+                       "dc_mm": {k: 2e3 * float(v["fracture_energy_J_m2"]) / float(v["tensile_strength_Pa"])
+                                 for k, v in js[0].params["classes"].items() if "fracture_energy_J_m2" in v},
+                       "tail_mm": {k: 1e3 * float(v["bridging_opening_m"])
+                                   for k, v in js[0].params["classes"].items() if "bridging_opening_m" in v}})
         if row.get("peak_load_error_pct") is None:
             print(c, "refused:", row.get("refused"), flush=True)
             continue
@@ -122,8 +137,45 @@ def main(argv=None):
               "| travel", [round(v["model"], 2) for v in pp.values()], "lab", [round(v["lab"], 2) for v in pp.values()],
               "| dissipated", {k: round(v) for k, v in (r0.get("dissipated_by_kind_J_m2") or {}).items()}, flush=True)
     Path(a.json).write_text(json.dumps(report))
+    if a.plot:
+        plot(report, norm, stats, a.plot)
     print("wall %.0f s" % (time.time() - t0))
     return 0
+
+
+def plot(report, norm, stats, path):
+    from asphalt_dem.fileio import save_figure
+    from asphalt_dem.plotting import pyplot
+
+    plt = pyplot()
+    lab = {e["specimen"]: e for e in norm}
+    panels = sorted({(r["case"]["lane"], r["case"]["ltoa"], r["case"]["seed"]) for r in report})
+    nc = min(4, len(panels))
+    nr = (len(panels) + nc - 1) // nc
+    fig, axs = plt.subplots(nr, nc, figsize=(4.5 * nc, 3.6 * nr), squeeze=False)
+    for ax, key in zip(axs.ravel(), panels):
+        for r in report:
+            c = r["case"]
+            if (c["lane"], c["ltoa"], c["seed"]) != key or not r["curve"]["d"]:
+                continue
+            what = ", ".join(f"{k} {v}" for k, v in c.items() if k not in ("lane", "ltoa", "seed")) or "the model"
+            ax.plot(r["curve"]["d"], r["curve"]["f"], lw=0.9, label=what)
+        for k, sid in enumerate(stats[key[:2]]["specimens"]):
+            e = lab[sid]
+            ax.plot([0, e["peak_mm"]] + [e["post_mm"][q] for q in (85, 75, 65)],
+                    [0, e["peak_kN"]] + [e["post_kN"][q] for q in (85, 75, 65)], "o:", color="k", ms=3, lw=0.5,
+                    label="lab points" if k == 0 else None)
+        ax.set_title(f"lane {key[0]} {'LTOA' if key[1] else 'STOA'}, section {key[2]}", fontsize=9)
+        ax.set_xlabel("plate travel (mm, 152.4 mm specimen)")
+        ax.set_ylabel("load (kN, 62 mm thick)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6)
+    for ax in axs.ravel()[len(panels):]:
+        ax.set_visible(False)
+    fig.suptitle("IDEAL-CT probes (bench/itt_vs_lab_probes.py): DEM curves, one change each, and the lab's points")
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
 
 
 if __name__ == "__main__":
