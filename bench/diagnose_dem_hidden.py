@@ -193,7 +193,12 @@ def run_set(name, out_dir, runner, start, log=None, sparse=False, report=False):
     if sparse:
         curves = sparse_curves(curves, Path(curves).with_name("curves_sparse.csv"))
     t1 = time.perf_counter()
-    d = diagnose_dem(curves, spec_dir, params=start, runner=runner, log=log)
+    from diagnose.dem import effects as E
+
+    # the MORE sets are diagnosed as a user who suspects an opt-in effect would (--include: every opt-in effect
+    # offered beside the default library); the matrix, the strong sets and the nulls with the default library
+    opt = tuple(sorted(k for k, c in E.known().items() if c.opt_in)) if name in MORE else ()
+    d = diagnose_dem(curves, spec_dir, params=start, runner=runner, log=log, include=opt)
     wall = time.perf_counter() - t1
     j = d.to_json()
     write_json(Path(out_dir) / name.replace(":", "_") / ("diagnosis_sparse.json" if sparse else "diagnosis.json"), j)

@@ -36,6 +36,8 @@ def add_arguments(p):
     g.add_argument("--scheduler", metavar="ADDRESS", help="--dem: Dask scheduler address (default: a LocalCluster)")
     g.add_argument("--workers", type=int, default=None, help="--dem: LocalCluster workers (default: the cores)")
     g.add_argument("--cache", metavar="DIR", help="--dem: run cache (default: .dem-cache beside the output JSON)")
+    g.add_argument("--include", default=None, metavar="EFFECT,…",
+                   help="--dem: opt-in effects to offer too (bridging: crack bridging, the softening's tail)")
     g.add_argument("--no-backward-check", dest="backward_check", action="store_false", default=None,
                    help="--dem: keep every accepted effect (default: once a later effect is accepted, each earlier one "
                         "is refitted out and dropped where the model no longer needs it; docs/diagnose_dem.md)")
@@ -61,7 +63,7 @@ def run(args):
                 "synth_size_mm", "synth_seed", "synth_disk_mm", "synth_dir", "rate_mm_min", "dsr_frequencies",
                 "dsr_temperature_c", "dsr_diameter_mm", "dsr_gap_mm", "dsr_particle_mm", "dynmod_frequencies",
                 "dynmod_temperature_c", "dynmod_size_mm", "dynmod_element_mm", "dynmod_seed", "backward_check",
-                "polish"):
+                "polish", "include"):
         if getattr(args, opt) is not None:
             opt = opt.replace("_", "-")
             raise InputError(f"--{opt} belongs to a DEM diagnosis", field=f"--{opt}",

@@ -27,17 +27,19 @@ def run_dem(args):
     if args.max_steps < 0:
         raise InputError("must be 0 or more", field="--max-steps", fix="use --max-steps 3")
     exclude = tuple(x.strip() for x in args.exclude.split(",") if x.strip())
+    include = tuple(x.strip() for x in (args.include or "").split(",") if x.strip())
     names = set(E.known()) | {k.split(":", 1)[0] for k in E.known()}
-    for x in exclude:
-        if x not in names:
-            raise InputError(f"unknown DEM effect '{x}'", field="--exclude", fix=f"known: {', '.join(sorted(E.known()))}")
+    for opt, xs in (("--exclude", exclude), ("--include", include)):
+        for x in xs:
+            if x not in names:
+                raise InputError(f"unknown DEM effect '{x}'", field=opt, fix=f"known: {', '.join(sorted(E.known()))}")
     start = load_start(args.params, args.preset, test)
     ds, sections = read_dataset(args, args.data, args.json, start=start)
     log = None if args.quiet else (lambda s: print(f"diagnose: {s}", file=sys.stderr))
     with make_runner(args, args.json) as runner:
         d = diagnose_dem(dataset=ds, params=start, runner=runner, exclude=exclude, refit_top=args.refit_top,
                          max_steps=args.max_steps, log=log,
-                         backward=args.backward_check is not False, polish=args.polish or "auto")
+                         backward=args.backward_check is not False, polish=args.polish or "auto", include=include)
     if args.report:
         from .report import write_report
 

@@ -869,7 +869,7 @@ def _gn_rss(J, r):
 
 
 def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), max_iter=MAX_ITER, log=None,
-               backward=True, polish="auto"):
+               backward=True, polish="auto", include=()):
     if polish is True or polish is False:  # the earlier boolean: True was "auto"
         polish = "auto" if polish else "never"
     if polish not in ("auto", "always", "never"):
@@ -888,7 +888,7 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
         if len(accepted) >= max_steps:
             step.skipped.append({"effect": "*", "reason": f"max_steps={max_steps} reached"})
             break
-        toks, skipped = E.candidates(fit.model.tokens, prob.ds, exclude=exclude)
+        toks, skipped = E.candidates(fit.model.tokens, prob.ds, exclude=exclude, include=include)
         step.skipped = skipped + [{"effect": e, "reason": f"dropped by the backward check at step {k}"}
                                   for e, k in dropped_at.items()]
         if not toks:
@@ -1159,11 +1159,12 @@ def polish_fit(prob, fit, *, max_iter=MAX_ITER, log=None):
 
 def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, dataset=None, specimens=None,
                  runner=None, cache=None, scheduler=None, progress=True, exclude=(), refit_top=REFIT_TOP, max_steps=3,
-                 max_iter=MAX_ITER, log=None, test="itt", itt_options=None, backward=True, polish="auto"):
+                 max_iter=MAX_ITER, log=None, test="itt", itt_options=None, backward=True, polish="auto",
+                 include=()):
     """Calibrate the base (``stiffness``, ``strength``) and climb the ladder; a :class:`DemDiagnosis`.
 
     Arguments as :func:`~diagnose.dem.fitting.calibrate`; ``exclude``: effect names never tried;
-    ``refit_top``: candidates refitted per step; ``max_steps``: effects in the final model at most;
+    ``include``: opt-in effect names to offer too (``bridging``); ``refit_top``: candidates refitted per step; ``max_steps``: effects in the final model at most;
     ``backward``: the backward check after each later acceptance (:func:`after_acceptance`); ``polish``: "auto"
     (where a step's end point came from a carried-over Jacobian), "always" or "never" (:func:`polish_fit`).
     """
@@ -1171,11 +1172,12 @@ def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, d
 
     t0 = time.perf_counter()
     ds = dataset if dataset is not None else read_itt_curves(curves, specimens_dir, specimens=specimens, test=test)
-    for x in exclude:
-        if x.split(":", 1)[0] not in {k.split(":", 1)[0] for k in E.known()} and x not in E.known():
-            from asphalt_dem.errors import InputError
+    for opt, xs in (("--exclude", exclude), ("--include", include)):
+        for x in xs:
+            if x.split(":", 1)[0] not in {k.split(":", 1)[0] for k in E.known()} and x not in E.known():
+                from asphalt_dem.errors import InputError
 
-            raise InputError(f"unknown DEM effect '{x}'", field="--exclude", fix=f"known: {', '.join(sorted(E.known()))}")
+                raise InputError(f"unknown DEM effect '{x}'", field=opt, fix=f"known: {', '.join(sorted(E.known()))}")
     test_ = get_test(ds.test, itt_options=itt_options)
     start = load_start(params, preset, test_)
     own = runner is None
@@ -1193,12 +1195,12 @@ def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, d
         base = levenberg_marquardt(prob, model, th0, start=p0, max_iter=max_iter, log=log, desc="base")
         base = ladder_weights(prob, base)
         steps = run_ladder(prob, base, refit_top=refit_top, max_steps=max_steps, exclude=tuple(exclude),
-                           max_iter=max_iter, log=log, backward=backward, polish=polish)
+                           max_iter=max_iter, log=log, backward=backward, polish=polish, include=tuple(include))
     finally:
         if own:
             runner.close()
     d = DemDiagnosis(prob, steps)
-    d.options = {"refit_top": refit_top, "max_steps": max_steps, "exclude": list(exclude),
+    d.options = {"refit_top": refit_top, "max_steps": max_steps, "exclude": list(exclude), "include": list(include),
                  "backward_check": bool(backward), "polish": polish if isinstance(polish, str) else
                  ("auto" if polish else "never")}
     from .verdict import verdict

@@ -118,11 +118,12 @@ def test_calibrate_and_diagnose_on_sections_from_a_gradation(synth_set, gradatio
     out2 = d / "diag.json"
     rc = cli.main(["diagnose", str(curves), "--dem", "itt", "--synth-gradation", f"{gradation}:fine_pct_passing",
                    *SYNTH, "--params", str(start), "--json", str(out2), "--cache", str(d / "cache"), "--workers", "2",
-                   "--max-steps", "0", "--no-backward-check", "--polish", "never", "--quiet"])
+                   "--max-steps", "0", "--no-backward-check", "--polish", "never", "--include", "bridging", "--quiet"])
     msg = capsys.readouterr().out
     assert rc == 0
     j2 = json.loads(out2.read_text())
-    assert j2["ladder_options"] == {"refit_top": 3, "max_steps": 0, "exclude": [], "backward_check": False,
+    assert j2["ladder_options"] == {"refit_top": 3, "max_steps": 0, "exclude": [], "include": ["bridging"],
+                                    "backward_check": False,
                                     "polish": "never"}
     for k in ("start_model", "noise", "steps", "missing", "final_model", "final_error"):
         assert k in j2

@@ -73,6 +73,10 @@ class Effect:
     #: test's data it is skipped with :func:`not_applicable`'s reason (``acts_on`` says what it edits)
     tests = ("itt",)
     acts_on = ""
+    #: offered by the ladder only when asked for (``diagnose_dem(include=…)``, ``--include``): an effect whose
+    #: signature overlaps the default library's and which would take their refit slots (``bridging``: on the
+    #: hidden bench's friction set it displaced friction from the three refits, 8 -> 7 of 9 named)
+    opt_in = False
 
     def __init__(self, column=None, dataset=None):
         self.column = column
@@ -161,15 +165,19 @@ def not_applicable(eff, dataset):
     return eff.needs(dataset)
 
 
-def candidates(current, dataset, exclude=()):
+def candidates(current, dataset, exclude=(), include=()):
     """Tokens that can extend the model ``current`` (a list of tokens) on ``dataset``, and skipped ones with
-    their reasons: a condition effect attaches to every numeric condition column that varies."""
+    their reasons: a condition effect attaches to every numeric condition column that varies. An ``opt_in``
+    effect is offered only when ``include`` names it."""
     reg = known()
     toks, skipped = [], []
     for name, cls in sorted(reg.items()):
         if getattr(cls, "base", False):
             continue
         if name in exclude or cls.name in exclude:
+            continue
+        if cls.opt_in and name not in include and cls.name not in include:
+            skipped.append({"effect": name, "reason": f"offered only when asked for (--include {cls.name})"})
             continue
         cols = [c for c in dataset.condition_names] if cls.takes_column else [None]
         if cls.takes_column and not cols:

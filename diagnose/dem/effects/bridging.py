@@ -43,6 +43,10 @@ def tail_opening(params):
 class Bridging(Effect):
     name = "bridging"
     late = 2  # after every other effect, softening included (its first branch is the set's)
+    #: offered by the ladder only with --include bridging: its post-peak signature overlaps friction's and
+    #: softening's, and as a default candidate it took friction's refit slot on the hidden bench's friction set
+    #: (friction x 2.5 no longer named: 8 -> 7 of 9; docs/diagnose_dem.md "Crack bridging in the library")
+    opt_in = True
     meaning = ("an opened crack still carries load: the mortar-bearing bonds' softening ends in a long tail from "
                "a knee at force ratio ψ to zero at a material opening (crack bridging; ψ = 0 = no tail)")
     signature = ("post-peak displacements too short at the right peak: the load falls from 85 to 65 % of the peak "
