@@ -515,7 +515,7 @@ def _soft_columns(row, d, name, r_bond, thickness_m, rap_pct):
         c = d["classes"][name]
         psi = float(c["bridging_force_ratio"])
         w = float(c["bridging_opening_m"])
-        if w < dcn * (1 - 1e-12):
+        if psi > 0.0 and w < dcn * (1 - 1e-12):  # ψ = 0 is the null whatever the tail (the bilinear bond)
             raise InputError(f"bridging_opening_m {w:.6g} m ends the tail before the first branch's opening "
                              f"{dcn:.6g} m (the tail would be steeper than the first branch)", path=d.get("name"),
                              field=f"classes.{name}.bridging_opening_m",

@@ -16,7 +16,8 @@ def add_arguments(p):
     p.add_argument("--tref-c", type=float, default=None, help="reference temperature of the master curve (°C)")
     p.add_argument("--refit-top", type=int, default=None,
                    help="how many of the best-scored candidates are refitted at each step (default 3, --dem too)")
-    p.add_argument("--max-steps", type=int, default=None, help="at most this many effects are added (default 6; --dem: 3)")
+    p.add_argument("--max-steps", type=int, default=None, help="at most this many effects are added (default 6; --dem: 3, counted in the final model: "
+                        "an effect the backward check dropped again does not count)")
     p.add_argument("--exclude", default="", help="comma-separated effect names never to try (e.g. specimen)")
     p.add_argument("--no-kk", action="store_true", help="skip the Kramers-Kronig check of the data")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")

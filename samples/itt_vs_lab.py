@@ -776,7 +776,7 @@ def missing(steps, stats):
             b0, b1 = prev["calibration"].get("bic"), st["calibration"].get("bic")
             dbic = f", ΔBIC {b1 - b0:+.1f}" if b0 is not None and b1 is not None else ""
             zs = ", ".join(f"{n} {v:.3g} ± {se:.2g} (z {zz:.1f})" for n, (v, se, zz) in z.items())
-            if ep is not None and e2 is not None and ep - e2 > noise and all(zz >= 2.0 for _, _, zz in z.values()):
+            if ep is not None and e2 is not None and ep - e2 > noise and z and all(zz >= 2.0 for _, _, zz in z.values()):
                 miss.extend(new)
                 words.append(f"with {' and '.join(new)} on top ({st['model']}) it falls to {e2:.0f} % ({zs}{dbic})")
                 prev = st
@@ -793,7 +793,9 @@ def missing(steps, stats):
 
 def resolved_z(step, tokens):
     """{parameter: (fitted value, its standard error, |value − null| / SE)} of the effects ``tokens`` in a ladder
-    step's calibration (fitted units: a log factor's SE is the public SE over the factor)."""
+    step's calibration (fitted units: a log factor's SE is the public SE over the factor). A parameter without a
+    usable SE (absent, None, NaN, ≤ 0: e.g. the pseudo-inverse of a zero Jacobian column) is *not resolved*:
+    z = 0, so the naming rule never takes a missing uncertainty for a certain one."""
     from diagnose.dem import effects as E
 
     cal = step["calibration"]
@@ -802,10 +804,13 @@ def resolved_z(step, tokens):
         for prm in E.make(t).params:
             v = step["theta"].get(prm.name)
             se = (cal.get("stderr") or {}).get(prm.name)
-            if v is None or se is None:
+            if v is None:
+                out[prm.name] = (math.nan, math.nan, 0.0)
                 continue
+            se = math.nan if se is None else float(se)
             se = se / math.exp(v) if prm.log_factor else se
-            out[prm.name] = (float(v), float(se), abs(v - prm.null) / se if se > 0 else math.inf)
+            ok = math.isfinite(se) and se > 0
+            out[prm.name] = (float(v), se, abs(v - prm.null) / se if ok else 0.0)
     return out
 
 

@@ -148,6 +148,9 @@ def test_a_tail_shorter_than_the_first_branch_is_refused_with_the_minimum():
     dcn = soft.critical_opening(GI, FT, A, 1)
     with pytest.raises(InputError, match=rf"classes\.mortar\.bridging_opening_m(.|\n)*at least {dcn:.6g} m"):
         bridged(tail=0.5)
+    # ψ = 0 is the null whatever the tail: a start set that carries the shape with no tail yet is the bilinear bond
+    s, _ = bridged(tail=0.5, psi=0.0)
+    assert s.P[5, soft.C_SHAPE] == soft.SHAPES["bilinear"] and s.P[5, soft.C_XEND] == 1.0
 
 
 @pytest.mark.parametrize("extra,field,msg", [
@@ -201,3 +204,30 @@ def test_itt_with_bridging_bonds_closes_its_energy_budget():
     assert s1["energy"]["closure_pct"] < 1.0
     assert 0 < s1["energy"]["fracture_J"] < s1["energy"]["contact_dissipation_J"]
     assert s1["energy"]["fracture_J"] > s0["energy"]["fracture_J"]
+
+
+@pytest.mark.parametrize("psi", [1e-6, 0.05])
+def test_a_closed_crack_past_the_knee_slips_on_friction_as_the_bilinear_bond(psi):
+    """Compressed to half the strength's elastic opening, then slipped 5 δcs: past the knee a closed bond breaks
+    and carries μ·fn, as the bilinear bond past κ = 1 does (the tail is what an opened crack carries). Before
+    the fix the bridged bond stayed bonded with the tail's ψ-scaled shear only (0.019 N at ψ = 1e-6, 959 N at
+    0.05, against μ·fn = 2500 N), so ψ → 0⁺ was not the bilinear bond."""
+    GI = 5.0 * gmin()[0]
+    dcn = soft.critical_opening(GI, FT, A, 1)
+    out = {}
+    for name, extra in (("bilinear", dict(softening="bilinear")),
+                        ("bridging", dict(softening="bridging", bridging_force_ratio=psi, bridging_opening_m=100 * dcn))):
+        s = two_disk(dict(LIN, fracture_energy_J_m2=GI, **extra))
+        s.fix([0, 1])
+        dcs = s.P[5, soft.C_DCS]
+        u0 = FT / LIN["kn"]
+        out[name] = drive_two_disk(s, [(-0.5 * u0, 0.0, 500), (-0.5 * u0, 5 * dcs, 4000)])
+    b, t = out["bilinear"], out["bridging"]
+    fn = -t["T"][-1]
+    assert fn == pytest.approx(0.5 * FT, rel=1e-6)
+    assert not t["bonded"][-1] and not b["bonded"][-1]
+    assert abs(t["S"][-1]) == pytest.approx(LIN["friction"] * fn, rel=1e-6)
+    assert abs(t["S"][-1]) == pytest.approx(abs(b["S"][-1]), rel=1e-6)
+    # the shear history converges to the bilinear one as ψ → 0 (the first branch is shared up to the knee)
+    if psi < 1e-3:
+        assert np.max(np.abs(t["S"] - b["S"])) < 2e-3 * TS
