@@ -15,8 +15,18 @@ from asphalt_dem.fileio import write_json
 
 #: cache format/meaning version: part of every key
 VERSION = "dem-run-1"
+#: meaning versions of single contact laws: a run whose parameter set uses the law (a class's ``softening``)
+#: gets the law's version in its key, so a change of one law does not throw away every other cached run.
+#: bridging-2 (2026-12-17): a closed crack that slips past the knee breaks and slips on friction
+LAW_VERSIONS = {"bridging": "bridging-2"}
 #: settings that only say where a specimen came from, not what runs
 _NOT_KEYED = ("source",)
+
+
+def _law_versions(params):
+    classes = params.get("classes", {}) if isinstance(params, dict) else {}
+    used = {c.get("softening") for c in classes.values() if isinstance(c, dict)}
+    return [LAW_VERSIONS[k] for k in sorted(k for k in used if k in LAW_VERSIONS)]
 
 
 def _canon(o):
@@ -27,6 +37,8 @@ def run_key(spec_hash, params, settings):
     s = {k: v for k, v in settings.items() if k not in _NOT_KEYED}
     h = hashlib.sha256()
     h.update(VERSION.encode())
+    for v in _law_versions(params):  # nothing for a set without such a law: its keys are unchanged
+        h.update(v.encode())
     h.update(spec_hash.encode())
     h.update(_canon(params).encode())
     h.update(_canon(s).encode())

@@ -163,6 +163,21 @@ def test_run_key_is_content_only(items, start):
     assert run_key(ms.spec_hash, start, {**st, "source": "/elsewhere/r0-0.npz"}) == k
     assert run_key(ms.spec_hash, start, {**st, "itt_options": {"steps_to_reference": 10000}}) != k
     assert run_key(specimen_hash(items[1][1]), start, st) != k
+    # a law's own meaning version enters only the keys of runs that use it (cache.LAW_VERSIONS)
+    import copy
+
+    from diagnose.dem import cache
+
+    br = copy.deepcopy(start)
+    br["classes"]["mortar"]["softening"] = "bridging"
+    kb = run_key(ms.spec_hash, br, st)
+    old = cache.LAW_VERSIONS["bridging"]
+    try:
+        cache.LAW_VERSIONS["bridging"] = old + "-next"
+        assert run_key(ms.spec_hash, br, st) != kb  # a bridging run is keyed anew when its law changes
+        assert run_key(ms.spec_hash, start, st) == k  # every other run keeps its key
+    finally:
+        cache.LAW_VERSIONS["bridging"] = old
 
 
 def test_post_peak_displacements_closed_form():
