@@ -43,9 +43,9 @@ G = ``fracture_energy_J_m2`` in mode I, ``fracture_energy_shear_J_m2`` in mode I
   aggregate size, not by the strength), not as a multiple of δc: a multiple would make the bridged length
   follow each class's strength and stiffness (δc = ratio × F/k) and move whenever the base factors move.
   Mode II shares the normalised κ: its tail ends at κ_end δcs (interlock against slip) while the crack is open;
-  a bond past the knee that slips while its normal element is closed (compression: the damage grows in
-  shear) breaks and slips on friction, as the bilinear bond past κ = 1 does, so ψ → 0⁺ is the bilinear bond
-  in every loading; a closed crack that does not slip keeps its tail for when it opens again. The nulls: ψ = 0 or
+  a bond past the knee whose crack closes (its normal element shut under compression) breaks and becomes the
+  frictional contact, as the bilinear bond past κ = 1 is (its ligaments crushed: the tail does not come back
+  when it opens again), so ψ → 0⁺ is the bilinear bond in every loading. The nulls: ψ = 0 or
   w_tail = δcn (κ_end = 1: the tail lies on the first branch's line) is the bilinear law, and the class table
   then holds the bilinear shape (bitwise today's bond). The tail is never steeper than the first branch
   (κ_end ≥ 1, checked), so the snap-back minimum is the bilinear one.
@@ -227,11 +227,12 @@ def soft_step(fn0, fs0, fn_tr, fs_tr, dn0, ds0, kap0, cn, cs, Ft, Ts, dcn, dcs, 
     ds1 = xs1 * dcs
     fn1 = fn_tr + cn * (dn1 - dn0)
     fs1 = fs_tr - cs * (ds1 - ds0)
-    if shape == 3.0 and not broken and k1 > kap0 and k1 > 1.0 - psi and yn < 0.0:
-        # bridging: the tail is what an *opened* crack carries; a closed one that slips past the knee (its damage
-        # grows in shear under compression) breaks and slips on friction, as the bilinear bond past κ = 1 does
-        # (else it would carry only the tail's ψ-scaled shear, weaker than a broken bond, and ψ → 0⁺ would not be
-        # the bilinear bond); a closed crack that does not slip keeps its tail for when it opens again
+    if shape == 3.0 and not broken and k1 > 1.0 - psi and yn < 0.0:
+        # bridging: the tail is what an *opened* crack carries; a crack past the knee that closes (its normal
+        # element shut under compression) breaks and becomes the frictional contact, as the bilinear bond past
+        # κ = 1 is: its ligaments are crushed, and it carries compression and friction from here on. Else a closed
+        # tail bond carried the law's viscous compression and only the tail's ψ-scaled shear, weaker than a broken
+        # bond, and ψ → 0⁺ was not the bilinear bond (a 20 mm ITT at ψ = 1e-9 was 861 N off a 2,012 N peak)
         broken = True
     if broken and yn > 0.0:
         fn1 = 0.0  # open at the break: no tension (exactly, as the brittle break; not a round-off residue)

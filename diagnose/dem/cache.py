@@ -17,8 +17,9 @@ from asphalt_dem.fileio import write_json
 VERSION = "dem-run-1"
 #: meaning versions of single contact laws: a run whose parameter set uses the law (a class's ``softening``)
 #: gets the law's version in its key, so a change of one law does not throw away every other cached run.
-#: bridging-2 (2026-12-17): a closed crack that slips past the knee breaks and slips on friction
-LAW_VERSIONS = {"bridging": "bridging-2"}
+#: bridging-2 (2026-12-17): a closed crack that slips past the knee breaks; bridging-3: a crack past the knee that
+#: closes breaks and becomes the frictional contact
+LAW_VERSIONS = {"bridging": "bridging-3"}
 #: settings that only say where a specimen came from, not what runs
 _NOT_KEYED = ("source",)
 

@@ -78,14 +78,15 @@ def test_force_opening_follows_the_envelope_and_its_area_is_the_total_energy(mod
 
 
 def test_unloading_from_the_tail_goes_to_the_origin_along_the_secant():
-    """Opened into the tail, unloaded into compression, reloaded: no damage inside, the force on the secant
-    through the origin, the closed contact at the full stiffness; the energy spent at damage κ is the area
+    """Opened into the tail, unloaded to a small opening, reloaded: no damage inside, the force on the secant
+    through the origin; the energy spent at damage κ is the area
     under the envelope less the secant's triangle, F δc (∫₀^κ φ − ½ κ φ(κ)); the whole path spends G_F A."""
     s, GI = bridged()
     dcn = s.P[5, soft.C_DCN]
     u0 = FT / LIN["kn"]
     u1 = u0 + 1.6 * dcn  # κ ≈ 1.6: on the tail (knee at 0.7)
-    r = drive_two_disk(s, [(u1, 0, 3000), (-0.5 * u0, 0, 2000), (u1, 0, 2000), (1.05 * (u0 + TAIL * dcn), 0, 4000)],
+    # unloaded to a small opening, not into compression: a crack past the knee that closes breaks (next test)
+    r = drive_two_disk(s, [(u1, 0, 3000), (0.2 * u0, 0, 2000), (u1, 0, 2000), (1.05 * (u0 + TAIL * dcn), 0, 4000)],
                        energies=True)
     un, T, kap = r["un"], r["T"], r["kap"]
     T1, k1 = T[2999], kap[2999]
@@ -99,8 +100,6 @@ def test_unloading_from_the_tail_goes_to_the_origin_along_the_secant():
     op = un[seg] > 0
     sec = T1 / un[2999]
     assert np.allclose(T[seg][op], sec * un[seg][op], rtol=1e-9, atol=1e-9 * FT)
-    cl = un[seg] < 0
-    assert np.allclose(T[seg][cl], LIN["kn"] * un[seg][cl], rtol=1e-9, atol=1e-9 * FT)
     assert area(un, T) == pytest.approx(soft.total_energy(GI, PSI, TAIL) * A, rel=0.01)
     assert not r["bonded"][-1]
 
@@ -231,3 +230,18 @@ def test_a_closed_crack_past_the_knee_slips_on_friction_as_the_bilinear_bond(psi
     # the shear history converges to the bilinear one as ψ → 0 (the first branch is shared up to the knee)
     if psi < 1e-3:
         assert np.max(np.abs(t["S"] - b["S"])) < 2e-3 * TS
+
+
+def test_a_crack_past_the_knee_that_closes_becomes_the_frictional_contact():
+    """Opened into the tail, then pushed into compression: the bond breaks as it closes and from there carries the
+    frictional contact's compression at the law's stiffness; a crack opened only to the first branch (before the
+    knee) that closes stays bonded (its first branch is the bilinear law's, which also stays bonded there)."""
+    s, GI = bridged()
+    dcn = s.P[5, soft.C_DCN]
+    u0 = FT / LIN["kn"]
+    r = drive_two_disk(s, [(u0 + 1.6 * dcn, 0, 3000), (-0.5 * u0, 0, 2000)])
+    assert r["bonded"][2999] and not r["bonded"][-1]
+    assert -r["T"][-1] == pytest.approx(0.5 * FT, rel=1e-6)
+    s2, _ = bridged()
+    r2 = drive_two_disk(s2, [(u0 + 0.3 * dcn, 0, 3000), (-0.5 * u0, 0, 2000)])  # κ ≈ 0.3 < 1 − ψ = 0.7
+    assert r2["bonded"][-1] and 0.0 < r2["kap"][-1] < 1 - PSI
