@@ -139,12 +139,26 @@ class DemDiagnosis:
     def missing(self):
         """The accepted effects still in the final model, in the order accepted (an effect dropped by the
         backward check, :func:`backward_check`, is not missing: a later one explains what it had taken)."""
-        dropped = self.dropped
-        return [s.accepted for s in self.steps if s.accepted and s.accepted not in dropped]
+        cur = []  # the ladder replayed: each step's acceptance, then its backward check's drops
+        for s in self.steps:
+            if s.accepted and s.accepted not in cur:
+                cur.append(s.accepted)
+            for r in getattr(s, "drop_tests", []) or []:
+                if r.get("dropped") and r["effect"] in cur:
+                    cur.remove(r["effect"])
+        return cur
 
     @property
     def dropped(self):
-        return [r["effect"] for s in self.steps for r in getattr(s, "drop_tests", []) if r.get("dropped")]
+        """Effects the backward check dropped that are not in the final model (one offered again after its
+        replacement was itself dropped, and accepted again, is in ``missing``, not here)."""
+        final = set(self.missing)
+        out = []
+        for s in self.steps:
+            for r in getattr(s, "drop_tests", []) or []:
+                if r.get("dropped") and r["effect"] not in final and r["effect"] not in out:
+                    out.append(r["effect"])
+        return out
 
     # the ladder's reading is the rheology diagnose's: the last step's model and error
     final_model = _RheologyDiagnosis.final_model
@@ -881,7 +895,9 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
     t0 = time.perf_counter()
     # ``max_steps`` counts the effects in the model: a step whose effect the backward check dropped again does
     # not use one up (each dropped effect is excluded from then on, so the loop ends within the library's size)
-    for _ in range(max_steps + 1 + len(E.known())):
+    # (an effect offered again after its replacement was dropped can be accepted and dropped more than once, so
+    # the bound is wide; each such round excludes one more effect for good, and the ladder ends well within it)
+    for _ in range(max_steps + 1 + 4 * len(E.known())):
         step = _step(prob, fit, t0)
         steps.append(step)
         t0 = time.perf_counter()
@@ -1122,6 +1138,14 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
                     accepted.remove(r["effect"])
                     exclude = tuple(exclude) + (r["effect"],)  # not offered again
                     dropped_at[r["effect"]] = len(steps) - 1
+            if any(r["dropped"] and r.get("retest") for r in step.drop_tests):
+                # the step's own effect, tested again against the model left, was dropped too: the earlier
+                # effects it had replaced at this step earned their place against the model before it, so they
+                # are offered again (the reviewer's case: else the model could end with neither)
+                back = [r["effect"] for r in step.drop_tests if r["dropped"] and not r.get("retest")]
+                exclude = tuple(x for x in exclude if x not in back)
+                for e in back:
+                    dropped_at.pop(e, None)
         # the polish where the step's end point came from a continuation on a Jacobian carried over from another
         # point: the extension's (from the refit's) and the model left by a drop (the full model's columns); a
         # plain refit ends on its own Broyden iterations from its own scan (measured: on the full-size bench the
@@ -1131,6 +1155,10 @@ def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), 
         if polish == "always" or (polish == "auto" and carried):
             fit, step.polish = polish_fit(prob, fit, max_iter=max_iter, log=log)
         t0 = time.perf_counter()
+    else:  # the bound reached right after an acceptance: the last model still gets its step (final_model reads it)
+        step = _step(prob, fit, t0)
+        step.skipped.append({"effect": "*", "reason": "the ladder's step bound reached"})
+        steps.append(step)
     return steps
 
 

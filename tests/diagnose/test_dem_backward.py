@@ -184,3 +184,17 @@ def test_after_acceptance_keeps_the_later_effect_that_explains_the_dropped_one(p
     full2 = levenberg_marquardt(prob, m2, m2.null(), max_iter=30)
     fit2, rows2 = L.after_acceptance(prob, full2, ["B", "C"], {}, max_iter=30)
     assert [r["effect"] for r in rows2] == ["B"] and not rows2[0]["dropped"] and fit2 is full2
+
+
+def test_missing_replays_the_ladder_an_effect_offered_again_and_accepted_is_missing():
+    """A accepted, then B; the backward check drops A, the retest drops B too; A, offered again, is accepted at
+    the next step: the final model holds A (missing = [A]) and only B is reported dropped."""
+    steps = [NS(accepted="A", drop_tests=[]),
+             NS(accepted="B", drop_tests=[{"effect": "A", "dropped": True},
+                                          {"effect": "B", "dropped": True, "retest": True}]),
+             NS(accepted="A", drop_tests=[]),
+             NS(accepted=None, drop_tests=[])]
+    d = L.DemDiagnosis(problem=None, steps=steps)
+    assert d.missing == ["A"] and d.dropped == ["B"]
+    steps[2].accepted = None
+    assert d.missing == [] and d.dropped == ["A", "B"]
