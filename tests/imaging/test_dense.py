@@ -294,10 +294,11 @@ def test_typical_stones_sharing_a_flat_edge_are_still_split():
         assert m_new == m_old >= n + 8 * (rows - 1)  # every row cut, into at least its stones
 
 
-@pytest.mark.parametrize("seed", [2, 3])
+@pytest.mark.parametrize("seed", [2, 3, 12])
 def test_polygons_at_90_percent_are_not_cut_by_a_small_typical_area(seed):
-    # crushed-stone polygons of a wide size range (indep.polygon_mosaic, clean mask) at 90 %: on these
-    # seeds (the bench's, used to find the cause) the single-looking pieces spread by 0.33 / 0.47 only,
+    # crushed-stone polygons of a wide size range (indep.polygon_mosaic, clean mask) at 90 %: on seeds 2 and 3
+    # (the bench's, used to find the cause; seed 12 held out, added after review: +47 -> +2 %) the
+    # single-looking pieces spread by 0.33 / 0.47 only,
     # the size prior took the small stones' area as typical and cut large stones into many (+51 / +58 %);
     # with the largest stones of the merged-looking pieces in the spread the count is within +-20 %
     from indep import polygon_mosaic
