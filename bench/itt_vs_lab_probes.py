@@ -160,11 +160,7 @@ def plot(report, norm, stats, path):
                 continue
             what = ", ".join(f"{k} {v}" for k, v in c.items() if k not in ("lane", "ltoa", "seed")) or "the model"
             ax.plot(r["curve"]["d"], r["curve"]["f"], lw=0.9, label=what)
-        for k, sid in enumerate(stats[key[:2]]["specimens"]):
-            e = lab[sid]
-            ax.plot([0, e["peak_mm"]] + [e["post_mm"][q] for q in (85, 75, 65)],
-                    [0, e["peak_kN"]] + [e["post_kN"][q] for q in (85, 75, 65)], "o:", color="k", ms=3, lw=0.5,
-                    label="lab points" if k == 0 else None)
+        S.plot_lab_points(ax, stats[key[:2]]["specimens"], lab, lw=0.5)
         ax.set_title(f"lane {key[0]} {'LTOA' if key[1] else 'STOA'}, section {key[2]}", fontsize=9)
         ax.set_xlabel("plate travel (mm, 152.4 mm specimen)")
         ax.set_ylabel("load (kN, 62 mm thick)")

@@ -819,6 +819,16 @@ def _short(row):
     return all(v["model"] < v["lab"] for v in t.values()) if t else False
 
 
+def plot_lab_points(ax, specimens, lab_by_id, lw=0.6):
+    """The lab's five points of each specimen (origin, peak, 85/75/65 % of the peak after it), dotted, one
+    legend entry: every picture of the DEM against the IDEAL-CT draws them so (also bench/itt_vs_lab_probes.py)."""
+    for k, sid in enumerate(specimens):
+        e = lab_by_id[sid]
+        ax.plot([0, e["peak_mm"]] + [e["post_mm"][q] for q in (85, 75, 65)],
+                [0, e["peak_kN"]] + [e["post_kN"][q] for q in (85, 75, 65)], "o:", color="k", ms=3, lw=lw,
+                label="lab points" if k == 0 else None)
+
+
 def plot(steps, stats, out, lab_by_id):
     from asphalt_dem.plotting import pyplot
     plt = pyplot()
@@ -832,11 +842,7 @@ def plot(steps, stats, out, lab_by_id):
                 if c["displacement_mm"]:
                     ax.plot(c["displacement_mm"], c["load_kN"], color=color, lw=0.8, alpha=0.7,
                             label=f"DEM {s['model']}" if k == 0 else None)
-        for k, sid in enumerate(stats[key]["specimens"]):
-            e = lab_by_id[sid]
-            ax.plot([0, e["peak_mm"]] + [e["post_mm"][q] for q in (85, 75, 65)],
-                    [0, e["peak_kN"]] + [e["post_kN"][q] for q in (85, 75, 65)], "o:", color="k", ms=3, lw=0.6,
-                    label="lab points" if k == 0 else None)
+        plot_lab_points(ax, stats[key]["specimens"], lab_by_id)
         ax.set_title(f"lane {lane} {'LTOA' if ltoa else 'STOA'}")
         ax.grid(alpha=0.3)
     for ax in axs[-1]:
@@ -865,11 +871,7 @@ def plot_slices(res, stats, out, lab_by_id):
                             label="one section (seeds 1..N)" if k == 0 else None)
                 ax.plot(c["stack"]["displacement_mm"], c["stack"]["load_kN"], color="tab:blue", lw=1.8,
                         label=f"{res['n']} sections side by side (mean load)")
-            for k, sid in enumerate(stats[key]["specimens"]):
-                e = lab_by_id[sid]
-                ax.plot([0, e["peak_mm"]] + [e["post_mm"][q] for q in (85, 75, 65)],
-                        [0, e["peak_kN"]] + [e["post_kN"][q] for q in (85, 75, 65)], "o:", color="k", ms=3, lw=0.6,
-                        label="lab points" if k == 0 else None)
+            plot_lab_points(ax, stats[key]["specimens"], lab_by_id)
             ax.set_title(f"lane {lane} {'LTOA' if ltoa else 'STOA'}")
             ax.grid(alpha=0.3)
         for ax in axs[-1]:
