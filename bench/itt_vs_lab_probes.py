@@ -59,6 +59,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     from diagnose.dem import Runner
     from diagnose.dem.fitting import Problem
+    from dem2d.contacts.softening import SHAPES, critical_opening
     from dem2d.idealct import condition_stats
     from imaging.sections import read_gradation, synth_specimens
     from asphalt_dem.specimen_io import load_specimen
@@ -122,7 +123,8 @@ def main(argv=None):
                        "gf": S.fracture_energies(js[0].params),
                        # each softening class's first-branch opening δc = 2 G_f / strength (mm), and its tail's
                        # end where it bridges (mm of contact opening)
-                       "dc_mm": {k: 2e3 * float(v["fracture_energy_J_m2"]) / float(v["tensile_strength_Pa"])
+                       "dc_mm": {k: 1e3 * critical_opening(float(v["fracture_energy_J_m2"]),
+                                                           float(v["tensile_strength_Pa"]), 1.0, SHAPES["bilinear"])
                                  for k, v in js[0].params["classes"].items() if "fracture_energy_J_m2" in v},
                        "tail_mm": {k: 1e3 * float(v["bridging_opening_m"])
                                    for k, v in js[0].params["classes"].items() if "bridging_opening_m" in v}})

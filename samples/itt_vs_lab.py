@@ -489,8 +489,10 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
             "of the base's")
     if "bridging_force_ratio" in model.names and "bridging_force_ratio" not in (prev or {}).get("theta", {}):
         th0[model.names.index("bridging_force_ratio")] = a.bridging_start
+        from diagnose.dem.effects.bridging import tail_opening
+
         log(f"{'+'.join(tokens)}: start bridging_force_ratio {a.bridging_start:g} (tail to "
-            f"{__import__('diagnose.dem.effects.bridging', fromlist=['x']).TAIL_OPENING_M * 1e3:g} mm of opening)")
+            f"{tail_opening(start) * 1e3:g} mm of opening)")
     if soft and a.softening_iter <= 0 and prev is not None:
         # the base's factors kept: the step shows what the softening bonds alone change
         log(f"{name}: the base's factors kept (no refit)")

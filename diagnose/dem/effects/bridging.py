@@ -72,6 +72,7 @@ class Bridging(Effect):
         psi = float(values["bridging_force_ratio"])
         if psi == 0.0:
             return params  # the null: today's model, bitwise
+        from dem2d.contacts.softening import SHAPES, critical_opening
         from dem2d.params import CLASS_ID, min_fracture_energy_J_m2
 
         bond = conditions.get("_bond")
@@ -87,7 +88,9 @@ class Bridging(Effect):
                 cl["softening"] = "bilinear"
                 gmin, _ = min_fracture_energy_J_m2(params, c, r, bond["thickness_m"], bond["rap_pct"])
                 cl["fracture_energy_J_m2"] = float(gmin * _MARGIN)
-            dc = 2.0 * float(cl["fracture_energy_J_m2"]) / float(cl["tensile_strength_Pa"])  # δc = 2 G_f A / F
+            # the first branch's opening as the class table computes it (per unit bond area: F = strength)
+            dc = critical_opening(float(cl["fracture_energy_J_m2"]), float(cl["tensile_strength_Pa"]), 1.0,
+                                  SHAPES["bridging"])
             cl["softening"] = "bridging"
             cl["bridging_force_ratio"] = psi
             cl["bridging_opening_m"] = float(max(w, dc * (1.0 + 1e-9)))
