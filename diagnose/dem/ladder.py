@@ -682,21 +682,21 @@ def extend_refit(prob, fit, chosen, info, rows, cand, *, mults=None, max_iter=MA
     best = min((q for q in prof + held if q.ok), key=lambda q: q.rss, default=None)
     rec = {"multiples": list(mults), "rss_refit": f2.rss,
            "scan": [{"factors": m2.public(b.theta), "profiled_rss": (b.rss if b.ok else None)} for b in prof]}
-    if best is None or not best.rss < f2.rss:
-        rec["used"] = False
+
+    def unused(**why):  # the refit as it was stands; its row says what the extension found
+        rec.update(used=False, **why)
         cand[t]["extended"] = ci["extended"] = rec
         return chosen
+
+    if best is None or not best.rss < f2.rss:
+        return unused()
     try:
         f3 = levenberg_marquardt(prob, m2, best.theta, start=best, J0=f2.J, max_iter=max_iter, log=log,
                                  desc=f"extend +{t}", broyden=True)
     except Exception as e:  # noqa: BLE001 - the refit as it was stands
-        rec.update(used=False, error=f"{type(e).__name__}: {e}")
-        cand[t]["extended"] = ci["extended"] = rec
-        return chosen
+        return unused(error=f"{type(e).__name__}: {e}")
     if not f3.rss < f2.rss:
-        rec["used"] = False
-        cand[t]["extended"] = ci["extended"] = rec
-        return chosen
+        return unused()
     ne = n_eff(prob)
     dk = max(f3.k - fit.k, 1)
     err, _ = prob.errors(f3.point.results)
@@ -716,9 +716,7 @@ def extend_refit(prob, fit, chosen, info, rows, cand, *, mults=None, max_iter=MA
     elif "condition_level_refit" in ci and not new["condition_level_refit"]["p"] < SIGNATURE_ALPHA:
         why = "its condition-level residual no longer passes the signature gate"
     if why:
-        rec.update(used=False, reason=f"the extended point (RSS {f3.rss:.4g}) was set aside: {why}")
-        cand[t]["extended"] = ci["extended"] = rec
-        return chosen
+        return unused(reason=f"the extended point (RSS {f3.rss:.4g}) was set aside: {why}")
     rec.update(used=True, rss=f3.rss, refit_factors=ci["factors"])
     new["extended"] = rec
     cand[t].update(new)
@@ -884,8 +882,6 @@ def _gn_rss(J, r):
 
 def run_ladder(prob, base_fit, *, refit_top=REFIT_TOP, max_steps=3, exclude=(), max_iter=MAX_ITER, log=None,
                backward=True, polish="auto", include=()):
-    if polish is True or polish is False:  # the earlier boolean: True was "auto"
-        polish = "auto" if polish else "never"
     if polish not in ("auto", "always", "never"):
         raise ValueError(f"polish must be 'auto', 'always' or 'never', not {polish!r}")
     steps = []
@@ -1229,8 +1225,7 @@ def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, d
             runner.close()
     d = DemDiagnosis(prob, steps)
     d.options = {"refit_top": refit_top, "max_steps": max_steps, "exclude": list(exclude), "include": list(include),
-                 "backward_check": bool(backward), "polish": polish if isinstance(polish, str) else
-                 ("auto" if polish else "never")}
+                 "backward_check": bool(backward), "polish": polish}
     from .verdict import verdict
 
     d.verdict = (getattr(prob.test, "verdict", None) or verdict)(d)
