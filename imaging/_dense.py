@@ -158,6 +158,12 @@ def typical_area(area, under, on_frame=None, min_singles=MIN_SINGLES, weighted=F
     return float(a[np.searchsorted(c, 0.5 * c[-1])])
 
 
+def log_spread(a):
+    """The robust spread of log areas: 1.4826 × their median absolute deviation (σ for a log-normal sample)."""
+    la = np.log(a)
+    return float(1.4826 * np.median(np.abs(la - np.median(la))))
+
+
 def single_sizes(area, under, on_frame=None, min_singles=MIN_SINGLES, exclude_ratio=AREA_SPLIT):
     """Areas of the single-looking pieces :func:`typical_area` uses, and the robust spread of their
     log (1.4826 × median absolute deviation). None with fewer than ``min_singles``."""
@@ -173,8 +179,7 @@ def single_sizes(area, under, on_frame=None, min_singles=MIN_SINGLES, exclude_ra
         keep = a < exclude_ratio * np.median(a)
         if int(keep.sum()) >= min_singles:
             a = a[keep]
-    la = np.log(a)
-    return a, float(1.4826 * np.median(np.abs(la - np.median(la))))
+    return a, log_spread(a)
 
 
 def area_split_ratio(sigma_log):
@@ -246,8 +251,7 @@ def size_prior_split(g, n, mask, under, *, min_ratio=MIN_RATIO, dist=None, k_off
         merged = by_notch & ~on_frame
         merged[0] = False
         if a_dom is not None:
-            la = np.log(np.r_[ss[0], a_dom[merged]])
-            spread = float(1.4826 * np.median(np.abs(la - np.median(la))))
+            spread = log_spread(np.r_[ss[0], a_dom[merged]])
             info["sigma_log_area_with_largest"] = round(spread, 4)
     # a broad gradation: area / typical does not say how many stones a piece holds (the largest stones'
     # spread only switches it on: it is the wider sample, SIGMA_WIDE_LARGEST)
