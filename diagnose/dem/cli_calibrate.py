@@ -31,13 +31,20 @@ def add_dem_inputs(p, prefix=""):
 DYNMOD_OPTIONS = ("dynmod_frequencies", "dynmod_temperature_c", "dynmod_size_mm", "dynmod_element_mm", "dynmod_seed")
 
 
-def add_dynmod_inputs(p):
-    h = "--dem dynmod: "
-    p.add_argument("--dynmod-frequencies", type=int, default=None, metavar="N",
+def _add_sweep_inputs(p, test):
+    """The options every sweep test (``--dem dsr``, ``--dem dynmod``) shares: how many measured frequencies are
+    simulated, and one temperature's sweeps; returns the help prefix."""
+    h = f"--dem {test}: "
+    p.add_argument(f"--{test}-frequencies", type=int, default=None, metavar="N",
                    help=h + "measured frequencies simulated per sweep, spread evenly in log frequency (default 5)")
-    p.add_argument("--dynmod-temperature-c", type=float, default=None, metavar="T",
+    p.add_argument(f"--{test}-temperature-c", type=float, default=None, metavar="T",
                    help=h + "use the sweeps at this temperature only (several temperatures need a WLF shift in "
                         "the start parameters)")
+    return h
+
+
+def add_dynmod_inputs(p):
+    h = _add_sweep_inputs(p, "dynmod")
     p.add_argument("--dynmod-size-mm", default=None, metavar="X,Y,Z",
                    help=h + "the DEM prism, loaded along Z (default P.json's size_mm, else 20,20,32)")
     p.add_argument("--dynmod-element-mm", type=float, default=None,
@@ -53,12 +60,7 @@ ITT_OPTIONS = ("synth_gradation", "synth_n", "synth_size_mm", "synth_seed", "syn
 
 
 def add_dsr_inputs(p):
-    h = "--dem dsr: "
-    p.add_argument("--dsr-frequencies", type=int, default=None, metavar="N",
-                   help=h + "measured frequencies simulated per sweep, spread evenly in log frequency (default 5)")
-    p.add_argument("--dsr-temperature-c", type=float, default=None, metavar="T",
-                   help=h + "use the sweeps at this temperature only (several temperatures need a WLF shift in "
-                        "the start parameters)")
+    h = _add_sweep_inputs(p, "dsr")
     p.add_argument("--dsr-diameter-mm", type=float, default=None,
                    help=h + "plate diameter of the DEM lattice cylinder (default 8)")
     p.add_argument("--dsr-gap-mm", type=float, default=None, help=h + "gap of the DEM lattice cylinder (default 2)")
