@@ -173,13 +173,21 @@ def _opt(name):
     return "--" + name.replace("_", "-")
 
 
-def read_dataset(args, curves, out_json, tokens=(), option="--fit", start=None):
+def read_dataset(args, curves, out_json, tokens=(), option="--fit", start=None, names=None):
     """The measured curves with their DEM specimens (``--specimens`` or ``--synth-gradation``) and the
     ``sections`` object (None without it). Every refusal that needs no DEM specimen comes before any section
-    is written. ``--dem dsr``: the measured sweeps on their lattice cylinder (or ``--specimens``), no sections."""
+    is written: ``tokens`` (fitted under ``option``) whose condition must vary, and ``names`` ({option: effect
+    names}, diagnose's ``--exclude`` / ``--include``) whose column must be a condition column.
+    ``--dem dsr``: the measured sweeps on their lattice cylinder (or ``--specimens``), no sections."""
     from asphalt_dem.errors import InputError
 
+    from . import effects as E
     from .protocol import get_test
+
+    def precheck(ds, tokens, option):
+        check_condition_effects(ds, tokens, option)
+        for opt, xs in (names or {}).items():
+            E.check_names(xs, opt, ds)
 
     name = getattr(args, "dem", None) or "itt"
     own = {"itt": ITT_OPTIONS, "dsr": DSR_OPTIONS, "dynmod": DYNMOD_OPTIONS}
@@ -201,7 +209,7 @@ def read_dataset(args, curves, out_json, tokens=(), option="--fit", start=None):
                   element_mm=args.dynmod_element_mm, seed=0 if args.dynmod_seed is None else args.dynmod_seed,
                   params=start)
         ds = test.read(curves, None, attach=False, **kw)
-        check_condition_effects(ds, tokens, option)
+        precheck(ds, tokens, option)
         return test.read(curves, args.specimens, **kw), None
     if name == "dsr":
         from .dsr import DEFAULT_GEOMETRY_MM, DEFAULT_N_FREQUENCIES
@@ -212,7 +220,7 @@ def read_dataset(args, curves, out_json, tokens=(), option="--fit", start=None):
         kw = dict(n_frequencies=DEFAULT_N_FREQUENCIES if args.dsr_frequencies is None else args.dsr_frequencies,
                   temperature_C=args.dsr_temperature_c, geometry_mm=geo, params=start)
         ds = test.read(curves, None, attach=False, **kw)
-        check_condition_effects(ds, tokens, option)
+        precheck(ds, tokens, option)
         return test.read(curves, args.specimens, **kw), None
     sections = _sections(args, out_json)
     if sections is None and not args.specimens:
@@ -221,7 +229,7 @@ def read_dataset(args, curves, out_json, tokens=(), option="--fit", start=None):
                              "--synth-gradation FILE[:COLUMN] to synthesise sections from the gradation")
     test = get_test(getattr(args, "dem", None) or "itt")
     ds = test.read(curves, None, rate_mm_min=args.rate_mm_min, attach=False)
-    check_condition_effects(ds, tokens, option)
+    precheck(ds, tokens, option)
     ds = test.read(curves, args.specimens, rate_mm_min=args.rate_mm_min, sections=sections)
     return ds, sections
 

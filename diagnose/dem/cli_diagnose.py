@@ -28,13 +28,11 @@ def run_dem(args):
         raise InputError("must be 0 or more", field="--max-steps", fix="use --max-steps 3")
     exclude = tuple(x.strip() for x in args.exclude.split(",") if x.strip())
     include = tuple(x.strip() for x in (args.include or "").split(",") if x.strip())
-    names = set(E.known()) | {k.split(":", 1)[0] for k in E.known()}
     for opt, xs in (("--exclude", exclude), ("--include", include)):
-        for x in xs:
-            if x not in names:
-                raise InputError(f"unknown DEM effect '{x}'", field=opt, fix=f"known: {', '.join(sorted(E.known()))}")
+        E.check_names(xs, opt)  # the names now; diagnose_dem checks the columns against the data
     start = load_start(args.params, args.preset, test)
-    ds, sections = read_dataset(args, args.data, args.json, start=start)
+    ds, sections = read_dataset(args, args.data, args.json, start=start,
+                                names={"--exclude": exclude, "--include": include})
     log = None if args.quiet else (lambda s: print(f"diagnose: {s}", file=sys.stderr))
     with make_runner(args, args.json) as runner:
         d = diagnose_dem(dataset=ds, params=start, runner=runner, exclude=exclude, refit_top=args.refit_top,

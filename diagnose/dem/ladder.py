@@ -1197,11 +1197,7 @@ def diagnose_dem(curves=None, specimens_dir=None, *, params=None, preset=None, d
     t0 = time.perf_counter()
     ds = dataset if dataset is not None else read_itt_curves(curves, specimens_dir, specimens=specimens, test=test)
     for opt, xs in (("--exclude", exclude), ("--include", include)):
-        for x in xs:
-            if x.split(":", 1)[0] not in {k.split(":", 1)[0] for k in E.known()} and x not in E.known():
-                from asphalt_dem.errors import InputError
-
-                raise InputError(f"unknown DEM effect '{x}'", field=opt, fix=f"known: {', '.join(sorted(E.known()))}")
+        E.check_names(xs, opt, ds)
     test_ = get_test(ds.test, itt_options=itt_options)
     start = load_start(params, preset, test_)
     own = runner is None

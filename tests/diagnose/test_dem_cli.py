@@ -296,3 +296,35 @@ def test_one_plate_speed_rule(tmp_path):
     assert DEFAULT_RATE_MM_MIN == 50.0
     with pytest.raises(InputError, match="--rate-mm-min"):
         read_itt_curves(p, specimens=specs, rate_mm_min=-1.0)
+
+
+def test_one_effect_name_rule_in_the_cli_and_the_library(tmp_path, capsys, small_curves, gradation):
+    """--exclude / --include take what the ladder's candidates understand: an effect's name, the bare name of
+    a column effect (every column) or a column effect bound to one column; the CLI refuses before any section
+    is written, the library (diagnose_dem) with the same words."""
+    from diagnose.dem import effects as E
+
+    class D:
+        condition_names = ["rap_pct"]
+
+    for ok in (["friction", "interface:rap", "mortar", "mortar:rap_pct", "strength:rap_pct", "bridging"],):
+        E.check_names(ok, "--exclude", D())
+    p, _ = small_curves
+    out = tmp_path / "out.json"
+    base = ["diagnose", str(p), "--dem", "itt", "--synth-gradation", f"{gradation}:fine_pct_passing",
+            "--json", str(out), "--quiet"]
+    # 'interface' alone is no effect (two are: interface:rap, interface:aggregate); excluding it would exclude nothing
+    _refused([*base, "--exclude", "interface"], capsys, "--exclude", "unknown DEM effect 'interface'",
+             "interface:rap", absent=(out, tmp_path / "sections"))
+    # a column effect on a column the data do not have: refused with the data's columns, before any section
+    _refused([*base, "--exclude", "mortar:ageing_h"], capsys, "--exclude", "mortar:ageing_h", "rap_pct",
+             absent=(out, tmp_path / "sections"))
+    _refused([*base, "--include", "strength:ageing_h"], capsys, "--include", "rap_pct",
+             absent=(out, tmp_path / "sections"))
+    from diagnose.dem.ladder import diagnose_dem
+    from diagnose.dem.protocol import read_itt_curves
+
+    ds = read_itt_curves(p, attach=False)
+    for bad, words in ((["interface"], "unknown DEM effect"), (["mortar:ageing_h"], "rap_pct")):
+        with pytest.raises(InputError, match=words):
+            diagnose_dem(dataset=ds, params="project2026", exclude=bad)

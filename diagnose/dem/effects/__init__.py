@@ -152,6 +152,26 @@ def make(token, dataset=None):
     raise InputError(f"unknown DEM effect '{token}'", field="effect", fix=f"known: {', '.join(sorted(reg))}")
 
 
+def check_names(tokens, field, dataset=None):
+    """Refuse (one :class:`InputError`) a name in ``tokens`` (``--exclude`` / ``--include``) that is no DEM effect:
+    an effect's registered name (``friction``, ``mortar:COL``), its bare name (``mortar``: every column) or a
+    column effect bound to a column (``mortar:ageing_h``: that column only). With ``dataset``, the column must
+    be one of its condition columns. The CLI checks before it reads anything, the library again with the data."""
+    reg = known()
+    bare = {v.name for v in reg.values() if v.takes_column}
+    for x in tokens:
+        name, _, col = x.partition(":")
+        if x in reg or x in bare:
+            continue
+        cls = reg.get(name + ":COL")
+        if cls is None or not col or col == "COL":
+            raise InputError(f"unknown DEM effect '{x}'", field=field, fix=f"known: {', '.join(sorted(reg))}")
+        if dataset is not None and col not in dataset.condition_names:
+            have = ", ".join(dataset.condition_names) or "none"
+            raise InputError(f"'{x}' names no condition column of the data", field=field,
+                             fix=f"use {name}:COLUMN with one of the condition columns ({have}), or {name} for all")
+
+
 def not_applicable(eff, dataset):
     """None when ``eff`` can act on ``dataset``'s virtual test, else the reason (an effect whose ``tests`` do not
     name the dataset's test: e.g. a bond strength on the virtual DSR, which breaks no bond), then its own
