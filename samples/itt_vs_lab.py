@@ -186,8 +186,10 @@ def pooled_itt(dataset, itt_options):
     return PooledITT()
 
 
-def dataset_for(curves_csv, secs, keep):
-    """The measured specimens ``keep`` (ids) with their DEM sections: replicate i → section i mod N."""
+def dataset_for(curves_csv, secs, keep, stack=0):
+    """The measured specimens ``keep`` (ids) with their DEM sections: replicate i → section i mod N; ``stack`` N > 0:
+    every specimen is the stack of its lane's sections 1..N through its thickness (diagnose.dem's stacked
+    specimen: one run per section, the loads combined under one plate travel)."""
     import csv
 
     from diagnose.dem import read_itt_curves
@@ -206,7 +208,7 @@ def dataset_for(curves_csv, secs, keep):
     for sid in keep:
         lane = int(sid.split("-")[0][4:])
         rep = int(sid.rsplit("-r", 1)[1])
-        spec_map[sid] = secs[lane][(rep - 1) % len(secs[lane])]
+        spec_map[sid] = list(secs[lane][:stack]) if stack > 0 else secs[lane][(rep - 1) % len(secs[lane])]
     return read_itt_curves(tmp, specimens=spec_map)
 
 
@@ -299,6 +301,23 @@ def lab_run(spec, params, settings):
             "wall_s": time.perf_counter() - t0}
 
 
+def stack_energy(results):
+    """The energy fields of one specimen's section runs: a single run's own; a stack's, the mean of its sections'
+    (per D·t of the lab specimen, so they average as the loads do); refused when any section is."""
+    if len(results) == 1:
+        return results[0]
+    if any(r.get("status") != "ok" for r in results):
+        return {"status": "refused"}
+    out = {"status": "ok", "stop_reason": f"stack of {len(results)} sections: "
+                                          + "; ".join(str(r.get("stop_reason", "")) for r in results)}
+    for k in ("dissipated_J_m2", "plate_work_J_m2", "closure_pct"):
+        out[k] = float(np.mean([r[k] for r in results]))
+    kinds = set.intersection(*(set(r["dissipated_by_kind_J_m2"]) for r in results))
+    out["dissipated_by_kind_J_m2"] = {k: float(np.mean([r["dissipated_by_kind_J_m2"][k] for r in results]))
+                                      for k in sorted(kinds)}
+    return out
+
+
 def run_lab_jobs(runner, jobs, desc):
     """Results of diagnose.dem Jobs run by :func:`lab_run` on the runner's cluster, cached by content."""
     from diagnose.dem.cache import run_key
@@ -350,6 +369,10 @@ def main(argv=None):
                     help="also evaluate every ladder step's calibrated factors with each lab specimen as N sections "
                          "side by side under one plate travel (seeds 1..N of its lane; dem2d.idealct.parallel_slices): the rows in 'slices' "
                          "(no refit; 0: off)")
+    ap.add_argument("--stack", type=int, default=0,
+                    help="calibrate and predict on stacked sections: every lab specimen is N sections of its lane "
+                         "(seeds 1..N) through its thickness, their loads combined under one plate travel "
+                         "(diagnose.dem's stacked specimen; the ladder refitted on the stacks; 0: one section)")
     ap.add_argument("--no-size-effect", action="store_true")
     ap.add_argument("--no-bridging", action="store_true",
                     help="no third step (stiffness+strength+softening+bridging: the bonds' softening tail, crack bridging)")
@@ -371,7 +394,9 @@ def main(argv=None):
     from diagnose.dem import Runner
     from diagnose.dem.fitting import Calibration, Problem, levenberg_marquardt
 
-    secs, sec_info = sections(data, out, a.seeds, a.quick)
+    if a.stack < 0 or a.stack == 1:
+        raise SystemExit(f"itt_vs_lab: [--stack] {a.stack} — fix: give N >= 2 sections per stack (0: one section)")
+    secs, sec_info = sections(data, out, max(a.seeds, a.stack), a.quick and not a.stack)
     log(f"sections: {', '.join(f'lane {k}: {len(v)} × {v[0].n} disks' for k, v in secs.items())}")
     bnd = binders(data, out)
     pts, norm, summ, curves_csv = measured(data, out)
@@ -385,6 +410,11 @@ def main(argv=None):
               "binders": {f"lane{k[0]}_pav{k[1]}": v for k, v in bnd.items()},
               "settings": {"thickness_mm": THICKNESS_MM, "rate_mm_min": RATE_MM_MIN, "itt_options": ITT_OPTIONS,
                            "mortar_factor0": MORTAR_FACTOR0, "strength0": STRENGTH0, "seeds": a.seeds,
+                           "stack": ({"n": a.stack, "seeds": list(range(1, a.stack + 1)),
+                                      "rule": "every lab specimen = its lane's sections seeds 1..N through its "
+                                              "thickness; each section runs to (0.60 / N) of its own peak; the "
+                                              "loads combined under one plate travel (diagnose.dem.protocol."
+                                              "stack_results, fill 'hold')"} if a.stack else None),
                            "ltoa_binder": "pav_h 20"}}
     try:
         ladder = [["stiffness", "strength"]]
@@ -469,7 +499,7 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
         log(f"softening bonds: G_f = {gf:.0f} J/m² ({why})")
     name = "+".join(tokens) + (f"+softening(G_f {soft['fracture_energy_J_m2']:.0f} J/m²)" if soft else "")
     cal_ids = stats[(1, 0)]["specimens"]
-    ds = dataset_for(curves_csv, secs, cal_ids)
+    ds = dataset_for(curves_csv, secs, cal_ids, stack=a.stack)
     start = start_params(bnd[(1, 0)], note="lane 1 STOA binder (pav 0) → mortar, sheng2020 otherwise", soft=soft)
     prob = Problem(ds, start, runner, test=pooled_itt(ds, ITT_OPTIONS))
     model = prob.model(tokens)
@@ -496,7 +526,7 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
     if soft and a.softening_iter <= 0 and prev is not None:
         # the base's factors kept: the step shows what the softening bonds alone change
         log(f"{name}: the base's factors kept (no refit)")
-        res0 = run_lab_jobs(runner, prob.jobs(model, th0), f"{name}: lane 1 STOA")
+        res0 = prob.combine(run_lab_jobs(runner, prob.jobs(model, th0), f"{name}: lane 1 STOA"))
         bad = [(ms.specimen, r.get("reason", "")) for ms, r in zip(ds.specimens, res0) if r.get("status") != "ok"]
         err, per = prob.errors(res0) if not bad else ({}, [])
         cj = {"factors": prev["calibration"]["factors"], "stderr": prev["calibration"]["stderr"], "error": err,
@@ -504,7 +534,8 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
               "refused_points": bad, "message": "not refitted: the previous step's factors"}
         fit_theta = th0
     else:
-        log(f"calibrating {name} on lane 1 STOA ({len(ds.specimens)} specimens, {a.seeds} section(s))")
+        log(f"calibrating {name} on lane 1 STOA ({len(ds.specimens)} specimens, "
+            + (f"each a stack of sections 1..{a.stack})" if a.stack else f"{a.seeds} section(s))"))
         fit = lm(prob, model, th0, max_iter=a.softening_iter if soft else a.max_iter, desc=f"calibrate {name}")
         cal = Calibration(prob, fit, time.perf_counter() - t0)
         cj = cal.to_json()  # a softening model resolves on the first specimen's bond radii (Calibration.params)
@@ -515,28 +546,29 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
     setup = {}
     for key in conds:  # every condition's jobs first, so the cluster runs them side by side
         lane, ltoa = key
-        dsk = ds if key == (1, 0) else dataset_for(curves_csv, secs, stats[key]["specimens"])
+        dsk = ds if key == (1, 0) else dataset_for(curves_csv, secs, stats[key]["specimens"], stack=a.stack)
         b = bnd[(lane, PAV_FOR[ltoa])]
         st = start_params(b, note=f"lane {lane} {'LTOA (pav 20)' if ltoa else 'STOA (pav 0)'} binder → mortar", soft=soft)
         pk = Problem(dsk, st, runner, test=pooled_itt(dsk, ITT_OPTIONS))
-        setup[key] = (dsk, b, pk.jobs(model, fit_theta))
+        setup[key] = (dsk, b, pk.jobs(model, fit_theta), pk)
     if a.softening_transfer == "energy" and "softening_ratio" in model.names:
         # the calibrated fracture energy per mortar-bearing class (J/m², lane 1 STOA's first specimen) carried to
         # the predictions instead of the ratio to each lane's minimum
         ref_gf = fracture_energies(setup[(1, 0)][2][0].params)
         for key in conds:
             if key != (1, 0):
-                dsk, b, jobs = setup[key]
-                setup[key] = (dsk, b, energy_transfer(jobs, ref_gf, math.exp(theta["softening_ratio"])))
+                dsk, b, jobs, pk = setup[key]
+                setup[key] = (dsk, b, energy_transfer(jobs, ref_gf, math.exp(theta["softening_ratio"])), pk)
     all_jobs = [j for key in conds for j in setup[key][2]]
     all_res = iter(run_lab_jobs(runner, all_jobs, f"{name}: predictions"))
     for key in conds:
         lane, ltoa = key
         ids = stats[key]["specimens"]
-        dsk, b, jobs = setup[key]
-        results = [next(all_res) for _ in jobs]
+        dsk, b, jobs, pk = setup[key]
+        flat = [next(all_res) for _ in jobs]
+        results = pk.combine(flat)
         row, per = row_errors(dsk, results, lab_by_id, summ)
-        e0 = results[0]
+        e0 = stack_energy(flat[:len(pk.section_settings[0])])
         if e0.get("status") == "ok":
             row["model_dissipated_energy_J_m2"] = e0["dissipated_J_m2"]
             row["model_dissipated_by_kind_J_m2"] = e0["dissipated_by_kind_J_m2"]
@@ -554,8 +586,8 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
             b40 = bnd[(lane, 40)]
             st40 = start_params(b40, note=f"lane {lane} LTOA sensitivity: pav 40 binder", soft=soft)
             p40 = Problem(dsk, st40, runner, test=pooled_itt(dsk, ITT_OPTIONS))
-            r40, _ = row_errors(dsk, run_lab_jobs(runner, p40.jobs(model, fit_theta), f"{name}: lane {lane} pav40"),
-                                lab_by_id, summ)
+            r40, _ = row_errors(dsk, p40.combine(run_lab_jobs(runner, p40.jobs(model, fit_theta),
+                                                              f"{name}: lane {lane} pav40")), lab_by_id, summ)
             row["pav40_sensitivity"] = {k: r40.get(k) for k in ("peak_load_error_pct", "displacement_at_peak_error_pct",
                                                                  "peak_load_bias_pct", "displacement_at_peak_bias_pct",
                                                                  "post_peak_displacement_error_pct")}

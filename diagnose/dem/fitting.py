@@ -40,10 +40,11 @@ LAMBDA0 = 1e-2
 CHI2_TOL = 0.5
 
 
-def bond_info(ms, start, settings):
+def bond_info(ms, start, settings, section=0):
     """The run's bond radius per class (m), thickness and RAP content, as the ITT's System computes them
-    (geometry only; cached on the measured specimen)."""
-    key = (settings["thickness_mm"], settings.get("itt_options", {}).get("strip_fraction", 0.1))
+    (geometry only; cached on the measured specimen). ``section``: which of a stack's sections (each has its own
+    geometry, so its own bond radii)."""
+    key = (settings["thickness_mm"], settings.get("itt_options", {}).get("strip_fraction", 0.1), int(section))
     cache = getattr(ms, "_bond_cache", None)
     if cache is None:
         cache = ms._bond_cache = {}
@@ -53,7 +54,8 @@ def bond_info(ms, start, settings):
         from dem2d.engine import System
         from dem2d.itt import flatten_caps
 
-        s = copy.copy(ms.spec)
+        sections = ms.sections() if hasattr(ms, "sections") else [(ms.spec, "", "")]
+        s = copy.copy(sections[int(section)][0])
         s.thickness_mm = float(settings["thickness_mm"])
         sy = System(flatten_caps(s, key[1]), start, threads=1, check_dt=False)
         cache[key] = {"r_bond_m": [float(x) for x in sy.r_bond], "thickness_m": sy.thickness,
@@ -72,6 +74,9 @@ class Problem:
         self.noise = self.test.noise(dataset)
         self.scales = self.noise.scales
         self.settings = [self.test.settings(ms) for ms in dataset.specimens]
+        #: each specimen's section runs' settings (one for a single section; a stack through the thickness: one per
+        #: section, :meth:`ITT.section_settings`)
+        self.section_settings = [self._section_settings(ms, st) for ms, st in zip(dataset.specimens, self.settings)]
         self.log = log
         #: every Point evaluated on this problem, as (model string, Point): the response-surface fit reads them
         self.archive = []
@@ -79,32 +84,73 @@ class Problem:
     def model(self, tokens):
         return Model(tokens, self.ds)
 
+    def _section_settings(self, ms, st):
+        n = getattr(ms, "n_sections", 1)
+        if n == 1:
+            return [st]
+        if not hasattr(self.test, "section_settings"):
+            raise InputError(f"specimen {ms.specimen} is a stack of {n} sections, which the virtual test "
+                             f"'{self.test.name}' does not run", path=self.ds.where, field="--specimens",
+                             fix="give one DEM specimen per measured specimen for this test")
+        return self.test.section_settings(ms)
+
     def jobs(self, model, theta):
+        """The runs of one parameter point: one Job per section of every measured specimen (a single section: one
+        per specimen), each section resolved on its own bond geometry. :meth:`combine` folds their results back
+        into one result per specimen."""
         out = []
-        for ms, st in zip(self.ds.specimens, self.settings):
-            cond = ms.conditions
-            if model.needs_bond:
-                cond = {**cond, "_bond": bond_info(ms, self.start, st)}
-            p = model.resolved(self.start, theta, cond)
-            out.append(Job(ms.spec, ms.spec_hash, p, st, self.test.name))
+        for ms, sts in zip(self.ds.specimens, self.section_settings):
+            secs = ms.sections() if hasattr(ms, "sections") else [(ms.spec, "", ms.spec_hash)]
+            for k, ((spec, _, h), st) in enumerate(zip(secs, sts)):
+                cond = ms.conditions
+                if model.needs_bond:
+                    cond = {**cond, "_bond": bond_info(ms, self.start, st, section=k)}
+                p = model.resolved(self.start, theta, cond)
+                out.append(Job(spec, h, p, st, self.test.name))
         return out
 
-    def evaluate(self, model, thetas, desc="DEM runs"):
-        """[Point] for each θ in ``thetas``, all runs in one batch."""
-        jobs = []
-        for th in thetas:
-            jobs.extend(self.jobs(model, th))
+    @property
+    def runs_per_point(self):
+        return sum(len(s) for s in self.section_settings)
+
+    def combine(self, results):
+        """Section run results in :meth:`jobs` order → one result per measured specimen (a stack's sections
+        combined by :func:`~diagnose.dem.protocol.stack_results`: parallel slices, peak and displacement at peak
+        from the combined curve, refused if any section was)."""
+        from .protocol import stack_results
+
+        results = list(results)
+        out, a = [], 0
+        for sts in self.section_settings:
+            n = len(sts)
+            out.append(results[a] if n == 1 else stack_results(results[a:a + n]))
+            a += n
+        if a != len(results):
+            raise ValueError(f"combine: {len(results)} results for {a} section runs")
+        return out
+
+    def points(self, pairs, desc="DEM runs"):
+        """[Point] for each (model, θ) in ``pairs``, every run in one batch (not archived: :meth:`evaluate`)."""
+        jobs, spans = [], []
+        for model, th in pairs:
+            js = self.jobs(model, th)
+            spans.append((len(jobs), len(jobs) + len(js)))
+            jobs.extend(js)
         res = self.runner.run(jobs, desc=desc)
-        n = len(self.ds.specimens)
         out = []
-        for k, th in enumerate(thetas):
-            rs = res[k * n:(k + 1) * n]
+        for (a, b), (model, th) in zip(spans, pairs):
+            rs = self.combine(res[a:b])
             bad = [(ms.specimen, r.get("reason", "")) for ms, r in zip(self.ds.specimens, rs) if r.get("status") != "ok"]
             if bad:
                 out.append(Point(np.array(th, float), None, rs, bad))
                 continue
             r = np.concatenate([self.test.residuals(ms, x, self.scales) for ms, x in zip(self.ds.specimens, rs)])
             out.append(Point(np.array(th, float), r, rs, []))
+        return out
+
+    def evaluate(self, model, thetas, desc="DEM runs"):
+        """[Point] for each θ in ``thetas``, all runs in one batch."""
+        out = self.points([(model, th) for th in thetas], desc=desc)
         self.archive.extend((model.string, p) for p in out if p.ok)
         return out
 
@@ -947,6 +993,8 @@ class Calibration:
             "bic": f.bic,
             "runs": dict(self.problem.runner.stats),
             "settings": self.problem.settings,
+            **({"section_settings": self.problem.section_settings}
+               if any(len(x) > 1 for x in self.problem.section_settings) else {}),
             "wall_s": round(self.wall_s, 2)})
 
 

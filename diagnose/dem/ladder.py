@@ -389,21 +389,8 @@ def _score(prob, fit, tokens, log=None):
             cols.append(len(thetas) - 1)
         out[tok] = {"model": m2, "theta": th, "cols": cols, "screen_steps": [owners[c][1] for c in cols]}
     # one batch over all candidates (models differ, so group the jobs by model)
-    jobs, slices = [], []
-    for m2, t in thetas:
-        js = prob.jobs(m2, t)
-        slices.append((len(jobs), len(jobs) + len(js)))
-        jobs.extend(js)
-    res = prob.runner.run(jobs, desc="score candidates")
-    pts = []
-    for (a, b), (m2, t) in zip(slices, thetas):
-        rs = res[a:b]
-        bad = [(ms.specimen, r.get("reason", "")) for ms, r in zip(prob.ds.specimens, rs) if r.get("status") != "ok"]
-        if bad:
-            pts.append(Point(t, None, rs, bad))
-        else:
-            pts.append(Point(t, np.concatenate([prob.test.residuals(ms, x, prob.scales)
-                                                for ms, x in zip(prob.ds.specimens, rs)]), rs, []))
+    # (a stack's sections are combined per specimen by Problem.points)
+    pts = prob.points(thetas, desc="score candidates")
     rss0 = float(r0 @ r0)
     base_pred = _gn_rss(J0, r0)
     rows = _kind_rows(prob, fit.point.results)

@@ -81,10 +81,26 @@ class MeasuredSpecimen:
     test: dict  # diameter_mm, thickness_mm, rate_mm_min (lab), when given
     source: str  # file
     rows: list  # file row of each point
-    spec: object = None  # asphalt_dem.specimen_io.Specimen
+    spec: object = None  # asphalt_dem.specimen_io.Specimen (a stack's first section)
     spec_path: str = ""
     spec_hash: str = ""
     rate_source: str = "column rate_mm_min"  # where the lab plate speed came from (rate_rule)
+    #: a stack (:func:`set_sections`): the N DEM sections through the specimen's thickness, their paths and content
+    #: hashes; empty for a single section (``spec`` alone)
+    specs: list = field(default_factory=list)
+    spec_paths: list = field(default_factory=list)
+    spec_hashes: list = field(default_factory=list)
+
+    def sections(self):
+        """[(Specimen, path, content hash)] of the DEM sections that stand for this specimen: one for a single
+        section, N for a stack through its thickness (:func:`stack_results` combines their runs)."""
+        if self.specs:
+            return list(zip(self.specs, self.spec_paths, self.spec_hashes))
+        return [(self.spec, self.spec_path, self.spec_hash)]
+
+    @property
+    def n_sections(self):
+        return len(self.specs) if self.specs else 1
 
     @property
     def peak_index(self):
@@ -106,8 +122,9 @@ class MeasuredSpecimen:
         """Area fractions of mortar, aggregate, RAP, void of the DEM specimen (residual plots)."""
         if self.spec is None:
             return {}
-        a = np.asarray(self.spec.r_mm, float) ** 2
-        ph = np.asarray(self.spec.phase)
+        secs = [sp for sp, _, _ in self.sections()]  # a stack: over all its sections
+        a = np.concatenate([np.asarray(sp.r_mm, float) ** 2 for sp in secs])
+        ph = np.concatenate([np.asarray(sp.phase) for sp in secs])
         tot = a[(ph >= 1) & (ph <= 4)].sum()
         names = {1: "mortar_fraction", 2: "aggregate_fraction", 3: "rap_fraction", 4: "void_fraction"}
         return {n: float(a[ph == p].sum() / tot) if tot > 0 else 0.0 for p, n in names.items()}
@@ -143,7 +160,83 @@ class Dataset:
         return v.size >= 2 and float(v.max() - v.min()) > 1e-12 * max(1.0, abs(float(v.max())))
 
     def has_phase(self, phase):
-        return any(ms.spec is not None and np.any(np.asarray(ms.spec.phase) == phase) for ms in self.specimens)
+        return any(sp is not None and np.any(np.asarray(sp.phase) == phase)
+                   for ms in self.specimens for sp, _, _ in ms.sections())
+
+
+def set_sections(ms, specs, paths, where=""):
+    """Give a measured specimen its DEM section(s): one (``ms.spec``) or a stack of N through its thickness
+    (``ms.specs`` …; ``ms.spec`` is then the first, ``ms.spec_hash`` the stack's own hash of its sections' hashes).
+    A stack's sections must share one diameter (one lab↔DEM similarity); refused otherwise, naming ``where``."""
+    specs, paths = list(specs), [str(p) for p in paths]
+    if not specs:
+        raise InputError(f"specimen {ms.specimen} has no DEM section", path=where or ms.source, field="specimen",
+                         fix="give at least one section .npz for it")
+    hashes = [specimen_hash(sp) for sp in specs]
+    ms.spec, ms.spec_path = specs[0], paths[0]
+    if len(specs) == 1:
+        ms.specs, ms.spec_paths, ms.spec_hashes = [], [], []
+        ms.spec_hash = hashes[0]
+        return ms
+    dia = [float(sp.diameter_mm) for sp in specs]
+    bad = [k for k, d in enumerate(dia) if abs(d - dia[0]) > 1e-6 * max(1.0, dia[0])]
+    if bad:
+        k = bad[0]
+        raise InputError(f"specimen {ms.specimen}: its sections differ in diameter ({paths[0]}: {dia[0]:g} mm, "
+                         f"{paths[k]}: {dia[k]:g} mm)", path=where or paths[k], field="diameter_mm",
+                         fix="stack only sections of one diameter (one lab-to-section similarity per specimen)")
+    ms.specs, ms.spec_paths, ms.spec_hashes = specs, paths, hashes
+    ms.spec_hash = "stack-" + hashlib.sha256("|".join(hashes).encode()).hexdigest()[:24]
+    return ms
+
+
+#: how a stack's curve treats a section past the end of its run: its last load is held (as :func:`sim_at` holds a
+#: single run's), the upper bound; ``"zero"`` would be the lower bound. With :func:`stack_stop_fraction` every
+#: section has fallen below (the single run's stop fraction / N) of its own peak when it stops, so the stack is below
+#: the single run's stop fraction of its own peak once every section has stopped (the stack's peak is at least the
+#: largest section peak / N): the stack's curve reaches the lowest measured post-peak point before a hold matters
+#: more than that
+STACK_FILL = "hold"
+
+
+def stack_stop_fraction(stop_fraction, n):
+    """A stack's section runs go on to ``stop_fraction / n`` of their own peak (see :data:`STACK_FILL`); ``n`` = 1:
+    the single run's ``stop_fraction`` unchanged."""
+    return float(stop_fraction) if n <= 1 else round(float(stop_fraction) / n, 4)
+
+
+def stack_results(results, fill=STACK_FILL):
+    """One specimen's result from its sections' run results (a stack through its thickness: under one plate travel
+    the sections' loads add, :func:`dem2d.idealct.parallel_slices`, the mean load per section): the curve, its peak
+    and displacement at peak re-derived from the combined curve; refused when any section's run was refused (the
+    reason names it). One section: its own result, unchanged."""
+    results = list(results)
+    if len(results) == 1:
+        return results[0]
+    bad = [(k, r) for k, r in enumerate(results) if r.get("status") != "ok"]
+    if bad:
+        k, r = bad[0]
+        return {"status": "refused", "reason": f"section {k + 1} of {len(results)} of the stack: {r.get('reason', '')}",
+                "sections_refused": [k + 1 for k, _ in bad]}
+    from dem2d.idealct import parallel_slices
+
+    d, f = parallel_slices([(r["displacement_mm"], r["load_kN"]) for r in results], fill=fill)
+    i = int(np.argmax(f))
+    out = {"status": "ok", "displacement_mm": d.tolist(), "load_kN": f.tolist(), "peak_load_kN": float(f[i]),
+           "displacement_at_peak_mm": float(d[i]),
+           "stop_reason": f"stack of {len(results)} sections (fill {fill}): " + "; ".join(
+               str(r.get("stop_reason", "")) for r in results),
+           "stack": {"n": len(results), "fill": fill,
+                     "sections": [{k: r.get(k) for k in ("peak_load_kN", "displacement_at_peak_mm", "stop_reason",
+                                                         "steps", "n_disks", "broken_bonds")} for r in results]}}
+    for k in ("steps", "n_disks", "broken_bonds", "wall_s", "cpu_s"):
+        if all(isinstance(r.get(k), (int, float)) for r in results):
+            out[k] = sum(r[k] for r in results)
+    if all(isinstance(r.get("energy_closure_pct"), (int, float)) for r in results):
+        out["energy_closure_pct"] = float(max(abs(r["energy_closure_pct"]) for r in results))
+    if "scaling" in results[0]:
+        out["scaling"] = results[0]["scaling"]
+    return out
 
 
 def _round(v, sig=4):
@@ -241,18 +334,39 @@ def _attach_specimens(ds, specimens_dir, specimens):
         if specimens is not None and ms.specimen in specimens:
             ms.spec = specimens[ms.specimen]
             ms.spec_path = f"<{ms.specimen}>"
+            stack = ms.spec if isinstance(ms.spec, (list, tuple)) else [ms.spec]
+            set_sections(ms, stack, [f"<{ms.specimen}>"] if len(stack) == 1 else
+                         [f"<{ms.specimen}:{k + 1}>" for k in range(len(stack))])
+            continue
         elif specimens_dir is not None:
             p = Path(specimens_dir) / f"{ms.specimen}.npz"
+            folder = Path(specimens_dir) / ms.specimen
+            if p.exists() and folder.is_dir():
+                raise InputError(f"specimen {ms.specimen} has both {p} and a folder of sections {folder}",
+                                 path=str(folder), field=f"row {ms.rows[0]}, column specimen",
+                                 fix="keep one: SPECIMEN.npz (one section) or SPECIMEN/*.npz (a stack through "
+                                     "its thickness)")
+            if folder.is_dir():
+                files = sorted(folder.glob("*.npz"))
+                if not files:
+                    raise InputError(f"specimen {ms.specimen}: the folder {folder} holds no section .npz",
+                                     path=str(folder), field=f"row {ms.rows[0]}, column specimen",
+                                     fix=f"write its sections into {folder}/ with 'asphalt-dem specimen' (one .npz "
+                                         f"per section through the thickness), or give {p} instead")
+                set_sections(ms, [load_specimen(f) for f in files], files, where=str(folder))
+                continue
             if not p.exists():
                 raise InputError(f"specimen {ms.specimen} has no DEM specimen {p}", path=ms.source,
                                  field=f"row {ms.rows[0]}, column specimen",
-                                 fix=f"write {p} with 'asphalt-dem specimen' (named by the specimen id), or "
-                                     "point --specimens at the folder that holds it")
+                                 fix=f"write {p} with 'asphalt-dem specimen' (named by the specimen id), or a "
+                                     f"folder {folder}/ of section .npz files (a stack), or point --specimens "
+                                     "at the folder that holds it")
             ms.spec = load_specimen(p)
             ms.spec_path = str(p)
         else:
             raise InputError(f"specimen {ms.specimen} has no DEM specimen", path=ms.source, field="--specimens",
-                             fix="give --specimens DIR with DIR/SPECIMEN.npz for every measured specimen")
+                             fix="give --specimens DIR with DIR/SPECIMEN.npz (or DIR/SPECIMEN/*.npz, a stack of "
+                                 "sections) for every measured specimen")
         ms.spec_hash = specimen_hash(ms.spec)
 
 
@@ -461,6 +575,25 @@ class ITT(VirtualTest):
                 "max_travel_fraction": round(travel, 6),
                 "itt_options": {"steps_to_reference": steps_to_reference(ms.spec), **self.itt_options},
                 "source": ms.spec_path}
+
+    def section_settings(self, ms):
+        """The settings of each of the specimen's section runs: one section, ``settings(ms)``; a stack of N, the
+        same with each section's own steps per travel and path, run to :func:`stack_stop_fraction` of its own peak
+        (so the combined curve reaches the measured post-peak points; :data:`STACK_FILL`)."""
+        base = self.settings(ms)
+        secs = ms.sections()
+        if len(secs) == 1:
+            return [base]
+        out = []
+        for sp, path, _ in secs:
+            s = dict(base)
+            s["stop_fraction"] = stack_stop_fraction(base["stop_fraction"], len(secs))
+            s["itt_options"] = {**base["itt_options"], "steps_to_reference": steps_to_reference(sp),
+                                **self.itt_options}
+            if "source" in base and base["source"]:
+                s["source"] = str(path)
+            out.append(s)
+        return out
 
     def simulate(self, spec, params, settings):
         return _simulate_itt(spec, params, settings)
