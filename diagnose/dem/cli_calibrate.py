@@ -18,6 +18,9 @@ def add_dem_inputs(p, prefix=""):
     p.add_argument("--synth-size-mm", type=float, default=None,
                    help=prefix + "section diameter, mm (default 100; curves are scaled by similarity)")
     p.add_argument("--synth-seed", type=int, default=None, help=prefix + "first section seed (default 1)")
+    p.add_argument("--synth-slices", type=int, default=None, metavar="M",
+                   help=prefix + "sections per specimen: each specimen a stack of M sections through its thickness, "
+                                 "their loads combined under one plate travel (default 1)")
     p.add_argument("--synth-disk-mm", type=float, default=None, help=prefix + "section disk radius, mm (default 0.8)")
     p.add_argument("--synth-dir", metavar="DIR", default=None,
                    help=prefix + "where the sections are written (default: sections/ beside the output JSON)")
@@ -56,7 +59,7 @@ def add_dynmod_inputs(p):
 DSR_OPTIONS = ("dsr_frequencies", "dsr_temperature_c", "dsr_diameter_mm", "dsr_gap_mm", "dsr_particle_mm")
 #: the ITT's own options (refused with --dem dsr)
 ITT_OPTIONS = ("synth_gradation", "synth_n", "synth_size_mm", "synth_seed", "synth_disk_mm", "synth_dir",
-               "rate_mm_min")
+               "synth_slices", "rate_mm_min")
 
 
 def add_dsr_inputs(p):
@@ -68,7 +71,7 @@ def add_dsr_inputs(p):
                    help=h + "sphere size of the DEM lattice cylinder (default 0.5: ~1,000 spheres)")
 
 
-SYNTH_OPTIONS = ("synth_n", "synth_size_mm", "synth_seed", "synth_disk_mm", "synth_dir")
+SYNTH_OPTIONS = ("synth_n", "synth_size_mm", "synth_seed", "synth_disk_mm", "synth_dir", "synth_slices")
 
 
 def add_common(p):
@@ -79,8 +82,9 @@ def add_common(p):
                    help="the virtual test: itt (measured ITT curves, dem2d; default), dsr (measured DSR sweeps of "
                         "the mastic/binder, the dem3d virtual DSR) or dynmod (measured |E*| sweeps of a mixture, the "
                         "dem3d tension-compression prism)")
-    p.add_argument("--specimens", metavar="DIR", help="folder with DIR/SPECIMEN.npz for every measured specimen "
-                   "(--dem dsr/dynmod: dem3d specimens, optional)")
+    p.add_argument("--specimens", metavar="DIR", help="folder with DIR/SPECIMEN.npz for every measured specimen, or "
+                   "DIR/SPECIMEN/*.npz: a stack of sections through its thickness (--dem dsr/dynmod: dem3d specimens, "
+                   "optional)")
     add_dem_inputs(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--params", metavar="START.json", help="start parameter set (dem2d JSON, may say \"base\": PRESET; "
@@ -139,7 +143,7 @@ def _sections(args, out_json):
     out_dir = Path(args.synth_dir) if args.synth_dir else Path(out_json).resolve().parent / "sections"
     return GradationSections(args.synth_gradation, out_dir, n=3 if args.synth_n is None else args.synth_n,
                              size_mm=args.synth_size_mm, seed=1 if args.synth_seed is None else args.synth_seed,
-                             disk_mm=args.synth_disk_mm)
+                             disk_mm=args.synth_disk_mm, slices=1 if args.synth_slices is None else args.synth_slices)
 
 
 def check_condition_effects(ds, tokens, option):
@@ -236,7 +240,11 @@ def inputs_json(ds, sections):
         return t.inputs_json(ds)
 
     out = {"rate_mm_min": rate_rule(ds), "quasi_static": scaling_rule(ds),
-           "specimens": {ms.specimen: {"path": ms.spec_path, "content_hash": ms.spec_hash} for ms in ds.specimens}}
+           "specimens": {ms.specimen: {"path": ms.spec_path, "content_hash": ms.spec_hash,
+                                       **({"sections": [{"path": pth, "content_hash": h} for _, pth, h in ms.sections()],
+                                           "combined": "stack: the sections' loads under one plate travel "
+                                                       "(diagnose.dem.protocol.stack_results)"}
+                                          if ms.n_sections > 1 else {})} for ms in ds.specimens}}
     if sections is not None:
         out["synth_sections"] = sections.to_json()
     return out

@@ -202,7 +202,7 @@ STACK_FILL = "hold"
 def stack_stop_fraction(stop_fraction, n):
     """A stack's section runs go on to ``stop_fraction / n`` of their own peak (see :data:`STACK_FILL`); ``n`` = 1:
     the single run's ``stop_fraction`` unchanged."""
-    return float(stop_fraction) if n <= 1 else round(float(stop_fraction) / n, 4)
+    return stop_fraction if n <= 1 else round(float(stop_fraction) / n, 4)
 
 
 def stack_results(results, fill=STACK_FILL):

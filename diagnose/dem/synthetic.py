@@ -48,33 +48,48 @@ def _dense(d, f, n):
 def make_itt_set(items, start_params, runner, *, tokens=(), values=None, scatter=0.02, seed=0, dense=True,
                  n_points=24, rate_mm_min=DEFAULT_RATE_MM_MIN, path=None, stop_fraction=0.55,
                  max_travel_fraction=0.05):
-    """``items``: [(specimen id, Specimen, {condition: value})]. Returns (rows, truth) and writes ``path``.
+    """``items``: [(specimen id, Specimen, {condition: value})]. Returns (rows, truth) and writes ``path``. A list of
+    Specimens in place of one is a stack of sections through the specimen's thickness: one run per section (to
+    ``stop_fraction`` / N of its own peak, :func:`~diagnose.dem.protocol.stack_stop_fraction`), the curve their
+    combination (:func:`~diagnose.dem.protocol.stack_results`), as the diagnosis runs a stacked specimen.
 
     ``tokens``/``values``: the planted model (e.g. ``["stiffness", "strength", "interface:rap"]`` with
     ``{"stiffness": ln 0.5, …}``, fitted units); ``truth`` holds the planted values and each specimen's ε.
     """
     from .fitting import Model, bond_info
+    from .protocol import set_sections, stack_results, stack_stop_fraction
 
     values = dict(values or {})
     conds = sorted({c for _, _, cd in items for c in cd})
-    ds = Dataset("itt", [MeasuredSpecimen(s, np.zeros(2), np.ones(2), dict(cd), {}, "", [], sp, "", specimen_hash(sp))
-                         for s, sp, cd in items], conds)
+    sms = []
+    for s, sp, cd in items:
+        ms = MeasuredSpecimen(s, np.zeros(2), np.ones(2), dict(cd), {}, "", [])
+        stack = list(sp) if isinstance(sp, (list, tuple)) else [sp]
+        sms.append(set_sections(ms, stack, [f"<{s}:{k + 1}>" for k in range(len(stack))]))
+    ds = Dataset("itt", sms, conds)
     model = Model(list(tokens), ds) if tokens else None
     theta = np.array([values.get(n, p.null) for n, p in zip(model.names, model.params)]) if model else None
-    jobs = []
+    jobs, counts = [], []
     for ms in ds.specimens:
-        st = {"test": "itt", "scale": 1.0, "diameter_lab_mm": float(ms.spec.diameter_mm),
-              "thickness_mm": float(ms.spec.thickness_mm), "rate_lab_mm_min": rate_mm_min,
-              "rate_dem_mm_min": rate_mm_min, "stop_fraction": stop_fraction,
-              "max_travel_fraction": max_travel_fraction, "itt_options": {}}
-        cond = ms.conditions
-        if model is not None and model.needs_bond:
-            # a late effect (softening: G_f relative to the snap-back minimum) needs the run's bond radii, as
-            # Problem.jobs gives them to the diagnosis' own runs
-            cond = {**cond, "_bond": bond_info(ms, start_params, st)}
-        p = model.resolved(start_params, theta, cond) if model else start_params
-        jobs.append(Job(ms.spec, ms.spec_hash, p, st))
-    res = runner.run(jobs, desc="planted curves")
+        secs = ms.sections()
+        counts.append(len(secs))
+        for k, (spec, _, h) in enumerate(secs):
+            st = {"test": "itt", "scale": 1.0, "diameter_lab_mm": float(spec.diameter_mm),
+                  "thickness_mm": float(spec.thickness_mm), "rate_lab_mm_min": rate_mm_min,
+                  "rate_dem_mm_min": rate_mm_min, "stop_fraction": stack_stop_fraction(stop_fraction, len(secs)),
+                  "max_travel_fraction": max_travel_fraction, "itt_options": {}}
+            cond = ms.conditions
+            if model is not None and model.needs_bond:
+                # a late effect (softening: G_f relative to the snap-back minimum) needs the run's bond radii, as
+                # Problem.jobs gives them to the diagnosis' own runs
+                cond = {**cond, "_bond": bond_info(ms, start_params, st, section=k)}
+            p = model.resolved(start_params, theta, cond) if model else start_params
+            jobs.append(Job(spec, h, p, st))
+    flat = runner.run(jobs, desc="planted curves")
+    res, a = [], 0
+    for n in counts:
+        res.append(stack_results(flat[a:a + n]))
+        a += n
     rng = np.random.default_rng(seed)
     rows, eps = [], {}
     for ms, r in zip(ds.specimens, res):
@@ -125,18 +140,25 @@ class GradationSections:
     condition (conditions in sorted order of their values) and k = 0 … n−1, written to ``out_dir`` as
     ``sec-cG-sSEED.npz`` by :func:`imaging.sections.synth_specimens` (reused when the same gradation, seed and
     options ask again). The measured specimens of a condition, in file order, get its sections round-robin
-    (the k-th specimen the section k mod n): deterministic for a given file and seed. A condition column
+    (the k-th specimen the section k mod n): deterministic for a given file and seed. ``slices`` m > 1 (``--synth-slices``):
+    each of the n is a stack of m sections through the specimen's thickness (their runs' loads combined under one
+    plate travel, :func:`~diagnose.dem.protocol.stack_results`), seeds ``seed + n·m·g + m·k + j``, j = 0 … m−1
+    (m = 1: the rule above). A condition column
     ``rap_pct`` sets the sections' RAP share (make_section's ``rap_pct``, % of the coarse aggregate); a section
     is otherwise virgin. The gradation is read (and refused: no such file, no such column) when this object is
     made, before any curve is read or any file written.
     """
 
-    def __init__(self, arg, out_dir, *, n=3, size_mm=None, seed=1, disk_mm=None, min_grain_mm=None):
+    def __init__(self, arg, out_dir, *, n=3, size_mm=None, seed=1, disk_mm=None, min_grain_mm=None, slices=1):
         from asphalt_dem.errors import InputError
         from imaging.sections import DEFAULTS, read_gradation
 
         if int(n) < 1:
             raise InputError(f"{n} sections per condition", field="--synth-n", fix="use --synth-n 3 (at least 1)")
+        if int(slices) < 1:
+            raise InputError(f"{slices} sections per specimen", field="--synth-slices",
+                             fix="use --synth-slices 1 (one section) or more (a stack through the thickness)")
+        self.slices = int(slices)
         self.size_mm = float(DEFAULTS["diameter_mm"] if size_mm is None else size_mm)
         self.disk_mm = float(DEFAULTS["disk_mm"] if disk_mm is None else disk_mm)
         self.min_grain_mm = float(DEFAULTS["min_grain_mm"] if min_grain_mm is None else min_grain_mm)
@@ -158,8 +180,9 @@ class GradationSections:
         groups = ds.groups()
         keys = sorted(groups, key=lambda k: tuple((c, -math.inf if not np.isfinite(v) else v) for c, v in k))
         plan, assign = [], {}
+        m = self.slices
         for g, key in enumerate(keys):
-            seeds = [self.seed + self.n * g + k for k in range(self.n)]
+            seeds = [self.seed + self.n * m * g + k for k in range(self.n * m)]
             names = [f"sec-c{g + 1}-s{s}" for s in seeds]
             rap = dict(key).get("rap_pct", 0.0)
             rap = float(rap) if np.isfinite(rap) else 0.0
@@ -167,7 +190,8 @@ class GradationSections:
             th = [t for t in th if t]
             plan.append((key, seeds, names, rap, float(np.mean(th)) if th else None))
             for j, i in enumerate(groups[key]):
-                assign[ds.specimens[i].specimen] = names[j % self.n]
+                k = j % self.n
+                assign[ds.specimens[i].specimen] = names[k] if m == 1 else names[m * k:m * (k + 1)]
         return plan, assign
 
     def attach(self, ds):
@@ -193,18 +217,24 @@ class GradationSections:
                 self.files.append({"name": name, "path": str(p), "seed": seed, "sha256": file_sha256(p),
                                    "condition": {c: v for c, v in key}, "rap_pct": rap, "n_disks": int(sp.n),
                                    "by_phase": sp.counts_by_phase()})
+        from .protocol import set_sections
+
         for ms in ds.specimens:
-            name = assign[ms.specimen]
-            ms.spec = made[name]
-            ms.spec_path = str(self.out_dir / f"{name}.npz")
-            ms.spec_hash = specimen_hash(ms.spec)
+            names = assign[ms.specimen]
+            names = [names] if isinstance(names, str) else names
+            set_sections(ms, [made[n] for n in names], [str(self.out_dir / f"{n}.npz") for n in names],
+                         where=str(self.out_dir))
         self.assignment = assign
         return ds
 
     def to_json(self):
         return {"gradation": self.source, "n_per_condition": self.n, "size_mm": self.size_mm,
                 "disk_mm": self.disk_mm, "min_grain_mm": self.min_grain_mm, "seed": self.seed,
-                "seed_rule": "seed + n x (condition index, conditions in sorted order) + k, k = 0 .. n-1",
+                "slices_per_specimen": self.slices,
+                "seed_rule": ("seed + n x (condition index, conditions in sorted order) + k, k = 0 .. n-1"
+                              if self.slices == 1 else
+                              "seed + n x m x (condition index, conditions in sorted order) + m x k + j: stack k = "
+                              "0 .. n-1 of m sections j = 0 .. m-1 (m = slices_per_specimen)"),
                 "assignment_rule": "round-robin within each condition, specimens in file order",
                 "directory": str(self.out_dir), "sections": self.files, "assignment": self.assignment,
                 "representation": REPRESENTATION}
