@@ -536,7 +536,19 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
     else:
         log(f"calibrating {name} on lane 1 STOA ({len(ds.specimens)} specimens, "
             + (f"each a stack of sections 1..{a.stack})" if a.stack else f"{a.seeds} section(s))"))
-        fit = lm(prob, model, th0, max_iter=a.softening_iter if soft else a.max_iter, desc=f"calibrate {name}")
+        if a.stack:
+            # on stacks the start is far off (the stack's peak is below its sections' mean: 35 % under the lab's at
+            # the single section's start, and Levenberg-Marquardt found no step from there, docs/itt_vs_lab.md):
+            # diagnose.dem's matched start first (stiffness and strength by the mean peak and displacement-at-peak
+            # ratios, the other parameters held), as `asphalt-dem calibrate` does
+            from diagnose.dem.fitting import scaling_start
+
+            th0, p0, _ = scaling_start(prob, model, th0, log=log, desc=f"calibrate {name}")
+            log(f"{name}: matched start {model.public(th0)}")
+            fit = lm(prob, model, th0, start=p0, max_iter=a.softening_iter if soft else a.max_iter,
+                     desc=f"calibrate {name}", log=log)
+        else:
+            fit = lm(prob, model, th0, max_iter=a.softening_iter if soft else a.max_iter, desc=f"calibrate {name}")
         cal = Calibration(prob, fit, time.perf_counter() - t0)
         cj = cal.to_json()  # a softening model resolves on the first specimen's bond radii (Calibration.params)
         fit_theta = fit.theta

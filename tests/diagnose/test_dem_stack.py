@@ -77,7 +77,11 @@ def test_a_stack_of_one_section_is_the_single_run(curve_file, secs, start, runne
     m = single.model(["stiffness", "strength", "softening"])  # softening: resolved on the section's bond radii
     th = np.array([math.log(0.8), math.log(1.2), math.log(3.0)])
     assert [j.key for j in one.jobs(m, th)] == [j.key for j in single.jobs(m, th)]
-    assert [ms.spec_hash for ms in one.ds.specimens] == [ms.spec_hash for ms in single.ds.specimens]
+    from diagnose.dem.protocol import specimen_hash
+
+    # a stack of one is no stack: the specimen's own content hash, no section list
+    assert [ms.spec_hash for ms in one.ds.specimens] == [specimen_hash(secs[0]), specimen_hash(secs[1])]
+    assert all(ms.n_sections == 1 and ms.specs == [] for ms in one.ds.specimens)
     p1, p0 = one.evaluate(m, [th])[0], single.evaluate(m, [th])[0]
     assert p1.ok and np.array_equal(p1.r, p0.r)
     assert p1.results == p0.results
@@ -109,8 +113,11 @@ def test_a_stack_is_parallel_slices_of_its_section_runs(curve_file, secs, start,
     single_stop = pr.settings[0]["stop_fraction"]
     assert [j.settings["stop_fraction"] for j in jobs[:2]] == [round(single_stop / 2, 4)] * 2
     assert jobs[2].settings["stop_fraction"] == pr.settings[1]["stop_fraction"]
-    # each section's G_f is resolved on its own bond radii (softening_ratio x that section's snap-back minimum)
-    assert pr.section_settings[0][0]["thickness_mm"] == pr.section_settings[0][1]["thickness_mm"]
+    # each section's G_f is resolved on its own bond radii (softening_ratio x that section's snap-back minimum):
+    # the parameters a single-section specimen on that section gets
+    for k in (0, 1):
+        alone = _problem(curve_file, {"a": secs[k], "b": secs[1]}, start, runner).jobs(m, th)[0]
+        assert jobs[k].params == alone.params
     pt = pr.evaluate(m, [th])[0]
     assert pt.ok
     raw = runner.run(jobs[:2])  # the section runs, from the cache
@@ -130,12 +137,12 @@ def test_stack_results_closed_form_and_refusal():
     """Two triangles out of step: the mean load at each travel; a refused section refuses the specimen, naming it."""
     from diagnose.dem.protocol import stack_results
 
-    a = {"status": "ok", "displacement_mm": [0.0, 1.0, 2.0], "load_kN": [0.0, 4.0, 0.0], "stop_reason": "x"}
+    a = {"status": "ok", "displacement_mm": [0.0, 1.0, 2.0], "load_kN": [0.0, 4.0, 1.0], "stop_reason": "x"}
     b = {"status": "ok", "displacement_mm": [0.0, 2.0, 3.0], "load_kN": [0.0, 6.0, 1.0], "stop_reason": "y"}
     r = stack_results([a, b])
     np.testing.assert_allclose(r["displacement_mm"], [0, 1, 2, 3])
-    np.testing.assert_allclose(r["load_kN"], [0, (4 + 3) / 2, (0 + 6) / 2, (0 + 1) / 2])  # a's last load (0) held
-    assert r["peak_load_kN"] == 3.5 and r["displacement_at_peak_mm"] == 1.0
+    np.testing.assert_allclose(r["load_kN"], [0, (4 + 3) / 2, (1 + 6) / 2, (1 + 1) / 2])  # a's last load (1) held
+    assert r["peak_load_kN"] == 3.5 and r["displacement_at_peak_mm"] == 2.0
     assert stack_results([a]) is a
     bad = stack_results([a, {"status": "refused", "reason": "blow-up: overlap 0.5"}])
     assert bad["status"] == "refused" and "section 2 of 2" in bad["reason"] and "overlap" in bad["reason"]
