@@ -96,12 +96,17 @@ class FakeProblem:
     def jobs(self, model, theta):
         return [(s, np.asarray(theta, float)) for s in range(len(self.ds.specimens))]
 
-    def evaluate(self, model, thetas, desc=""):
+    def points(self, pairs, desc=""):
+        """Problem.points: a Point per (model, θ), not archived (the ladder's screening batch)."""
         out = []
-        for th in thetas:
+        for model, th in pairs:
             res = self.runner.run(self.jobs(model, th))
             r = np.concatenate([self.test.residuals(ms, x, self.scales) for ms, x in zip(self.ds.specimens, res)])
             out.append(Point(np.array(th, float), r, res, []))
+        return out
+
+    def evaluate(self, model, thetas, desc=""):
+        out = self.points([(model, th) for th in thetas], desc)
         self.archive.extend((model.string, p) for p in out)
         return out
 

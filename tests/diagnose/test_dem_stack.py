@@ -137,12 +137,12 @@ def test_stack_results_closed_form_and_refusal():
     """Two triangles out of step: the mean load at each travel; a refused section refuses the specimen, naming it."""
     from diagnose.dem.protocol import stack_results
 
-    a = {"status": "ok", "displacement_mm": [0.0, 1.0, 2.0], "load_kN": [0.0, 4.0, 1.0], "stop_reason": "x"}
+    a = {"status": "ok", "displacement_mm": [0.0, 1.0, 2.0], "load_kN": [0.0, 4.0, 2.0], "stop_reason": "x"}
     b = {"status": "ok", "displacement_mm": [0.0, 2.0, 3.0], "load_kN": [0.0, 6.0, 1.0], "stop_reason": "y"}
     r = stack_results([a, b])
     np.testing.assert_allclose(r["displacement_mm"], [0, 1, 2, 3])
-    np.testing.assert_allclose(r["load_kN"], [0, (4 + 3) / 2, (1 + 6) / 2, (1 + 1) / 2])  # a's last load (1) held
-    assert r["peak_load_kN"] == 3.5 and r["displacement_at_peak_mm"] == 2.0
+    np.testing.assert_allclose(r["load_kN"], [0, (4 + 3) / 2, (2 + 6) / 2, (2 + 1) / 2])  # a's last load (2) held
+    assert r["peak_load_kN"] == 4.0 and r["displacement_at_peak_mm"] == 2.0
     assert stack_results([a]) is a
     bad = stack_results([a, {"status": "refused", "reason": "blow-up: overlap 0.5"}])
     assert bad["status"] == "refused" and "section 2 of 2" in bad["reason"] and "overlap" in bad["reason"]
