@@ -447,7 +447,7 @@ def main(argv=None):
         if not a.no_size_effect:
             report["size_effect"] = size_effect(final, data, out, secs, curves_csv, runner, a)
         write_json(Path(a.json), assemble(report, steps, stats, t_start))
-        plot(steps, stats, out, lab_by_id)
+        plot(steps, stats, out, lab_by_id, a.stack)
     finally:
         report["runs"] = dict(runner.stats)
         runner.close()
@@ -875,7 +875,7 @@ def plot_lab_points(ax, specimens, lab_by_id, lw=0.6):
                 label="lab points" if k == 0 else None)
 
 
-def plot(steps, stats, out, lab_by_id):
+def plot(steps, stats, out, lab_by_id, stack=0):
     from asphalt_dem.plotting import pyplot
     plt = pyplot()
 
@@ -896,7 +896,8 @@ def plot(steps, stats, out, lab_by_id):
     for ax in axs[:, 0]:
         ax.set_ylabel("load (kN, 62 mm thick)")
     axs[0, 0].legend(fontsize=8)
-    fig.suptitle("IDEAL-CT, FHWA PTF lanes 1–4: DEM curves (lines) and the lab's points (dots: peak, 85/75/65 %)")
+    fig.suptitle("IDEAL-CT, FHWA PTF lanes 1–4: DEM curves (lines" + (f"; each a stack of {stack} sections through the "
+                 "thickness, calibrated on stacks" if stack else "") + ") and the lab's points (dots: peak, 85/75/65 %)")
     save_figure(fig, out / "curves.png")
     plt.close(fig)
 
