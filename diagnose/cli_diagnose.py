@@ -60,9 +60,9 @@ def run(args):
         return run_dem(args)
     args.refit_top = 3 if args.refit_top is None else args.refit_top
     args.max_steps = 6 if args.max_steps is None else args.max_steps
-    for opt in ("specimens", "params", "preset", "scheduler", "cache", "workers", "synth_gradation", "synth_n", "synth_slices",
-                "synth_size_mm", "synth_seed", "synth_disk_mm", "synth_dir", "rate_mm_min", "dsr_frequencies",
-                "dsr_temperature_c", "dsr_diameter_mm", "dsr_gap_mm", "dsr_particle_mm", "dynmod_frequencies",
+    for opt in ("specimens", "params", "preset", "scheduler", "cache", "workers", "synth_gradation", "synth_n",
+                "synth_slices", "synth_size_mm", "synth_seed", "synth_disk_mm", "synth_dir", "rate_mm_min",
+                "dsr_frequencies", "dsr_temperature_c", "dsr_diameter_mm", "dsr_gap_mm", "dsr_particle_mm", "dynmod_frequencies",
                 "dynmod_temperature_c", "dynmod_size_mm", "dynmod_element_mm", "dynmod_seed", "backward_check",
                 "polish", "include"):
         if getattr(args, opt) is not None:

@@ -332,9 +332,8 @@ def _attach_specimens(ds, specimens_dir, specimens):
 
     for ms in ds.specimens:
         if specimens is not None and ms.specimen in specimens:
-            ms.spec = specimens[ms.specimen]
-            ms.spec_path = f"<{ms.specimen}>"
-            stack = ms.spec if isinstance(ms.spec, (list, tuple)) else [ms.spec]
+            given = specimens[ms.specimen]  # a Specimen, or a list of them: a stack through the thickness
+            stack = list(given) if isinstance(given, (list, tuple)) else [given]
             set_sections(ms, stack, [f"<{ms.specimen}>"] if len(stack) == 1 else
                          [f"<{ms.specimen}:{k + 1}>" for k in range(len(stack))])
             continue

@@ -140,8 +140,8 @@ class GradationSections:
     condition (conditions in sorted order of their values) and k = 0 … n−1, written to ``out_dir`` as
     ``sec-cG-sSEED.npz`` by :func:`imaging.sections.synth_specimens` (reused when the same gradation, seed and
     options ask again). The measured specimens of a condition, in file order, get its sections round-robin
-    (the k-th specimen the section k mod n): deterministic for a given file and seed. ``slices`` m > 1 (``--synth-slices``):
-    each of the n is a stack of m sections through the specimen's thickness (their runs' loads combined under one
+    (the k-th specimen the section k mod n): deterministic for a given file and seed. ``slices`` m > 1
+    (``--synth-slices``): each of the n is a stack of m sections through the specimen's thickness (their runs' loads combined under one
     plate travel, :func:`~diagnose.dem.protocol.stack_results`), seeds ``seed + n·m·g + m·k + j``, j = 0 … m−1
     (m = 1: the rule above). A condition column
     ``rap_pct`` sets the sections' RAP share (make_section's ``rap_pct``, % of the coarse aggregate); a section

@@ -130,7 +130,8 @@ def test_a_stack_is_parallel_slices_of_its_section_runs(curve_file, secs, start,
     assert got["peak_load_kN"] <= np.mean([r["peak_load_kN"] for r in raw]) + 1e-12
     assert got["stack"]["n"] == 2 and got["stack"]["fill"] == "hold"
     # the residuals are the ITT's on the combined curve
-    np.testing.assert_array_equal(pt.r[:pr.test.residuals(ms, got, pr.scales).size], pr.test.residuals(ms, got, pr.scales))
+    own = pr.test.residuals(ms, got, pr.scales)
+    np.testing.assert_array_equal(pt.r[:own.size], own)
 
 
 def test_stack_results_closed_form_and_refusal():
@@ -237,7 +238,7 @@ def test_cli_refuses_an_empty_section_folder_in_one_line(curve_file, secs, tmp_p
 
 
 def test_synth_slices_plan_seeds_and_stacks(tmp_path):
-    """--synth-slices M: n stacks of M sections per condition, seeds seed + n·M·g + M·k + j; M = 1 is the old rule."""
+    """--synth-slices M: n stacks of M sections per condition, seeds seed + n·M·g + M·k + j (M = 1: the old rule)."""
     from diagnose.dem.protocol import Dataset, MeasuredSpecimen
     from diagnose.dem.synthetic import GradationSections
 
