@@ -163,7 +163,7 @@ def watershed_split(mask, h_px=H_PX, neck_ratio=NECK_RATIO, smooth_px=0.0):
 
 def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=NECK_RATIO,
                     min_area_px=4, frag_px=30, method="auto", concavity=CONCAVITY, return_scores=False,
-                    size_prior="auto", area_rule="auto", clean=True, dominant_spread="auto"):
+                    size_prior="auto", area_rule="auto", clean=True, dominant_spread="auto", flush="auto"):
     """Separate touching aggregates of a phase label image into grains.
 
     Parameters
@@ -194,6 +194,10 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
         pieces and the largest stone of each merged-looking piece
         (:func:`imaging._dense.size_prior_split`): True, False or 'auto' (default: below
         :data:`imaging._dense.DOMINANT_SPREAD_COVERAGE`).
+    flush : ('concavity') move the lines onto flush contacts (:mod:`imaging._flush`): cut pieces along
+        the chord between two notches of their own outline, then merge pieces whose union is one convex
+        stone cut across. 'split_merge' (both, in this order), 'split', 'merge', False, or 'auto'
+        (default: both where the stones cover less than :data:`imaging._flush.FLUSH_COVERAGE`).
     clean : drop specks (and, if asked there, fill pin holes) of each phase's mask before splitting it
         (:func:`imaging._clean.clean_mask`; the grains are cut back to the given mask).
 
@@ -214,6 +218,10 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
         area_rule = coverage >= AREA_RULE_COVERAGE
     if dominant_spread == "auto":
         dominant_spread = coverage < DOMINANT_SPREAD_COVERAGE
+    if flush == "auto":
+        from ._flush import FLUSH_COVERAGE
+
+        flush = "split_merge" if coverage < FLUSH_COVERAGE else False
     h = max(h_px, (h_mm / pixel_mm) if (pixel_mm and h_mm) else 0.0)
     grains = np.zeros(labels.shape, np.int32)
     phases = [0]
@@ -222,6 +230,8 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
                   "typical_grain_px": {}, "area_rule": bool(area_rule and size_prior and method == "concavity"),
                   "n_split_by_area": 0, "area_split_ratio": {}, "n_singles": {}}
     clean_info = {"n_holes_filled": 0, "n_specks": 0, "half_width_px": {}}
+    flush_info = {"used": bool(flush and method == "concavity"), "mode": flush or "off", "n_chord_cuts": 0,
+                  "n_convex_merges": 0}
     nxt = 0
     for ph in (2, 3):
         m = labels == ph
@@ -236,7 +246,7 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
             clean_info["half_width_px"][str(ph)] = cinfo["half_width_px"]
         if method == "concavity":
             g, sc = split_mask(m, concavity=concavity, h_interior_px=h, frag_px=frag_px, size_prior=size_prior,
-                               area_rule=area_rule, dominant_spread=dominant_spread)
+                               area_rule=area_rule, dominant_spread=dominant_spread, flush=flush)
         else:
             g = watershed_split(m, h, neck_ratio)
             sc = None
@@ -246,6 +256,9 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
         o = sc["over_seg"] if sc else np.zeros(n + 1)
         u = sc["under_seg"] if sc else np.zeros(n + 1)
         f = sc.get("size_prior_split", np.zeros(n + 1, bool)) if sc else np.zeros(n + 1, bool)
+        if sc and "flush" in sc:
+            for k in ("n_chord_cuts", "n_convex_merges"):
+                flush_info[k] += sc["flush"][k]
         if sc and "size_prior" in sc:
             prior_info["n_added_by_size_prior"] += sc["size_prior"]["n_added_by_size_prior"]
             prior_info["typical_grain_px"][str(ph)] = sc["size_prior"]["typical_grain_px"]
@@ -293,7 +306,7 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
         return grains, np.asarray(phases, np.int8), {"over_seg": np.asarray(over), "under_seg": np.asarray(under),
                                                      "size_prior_split": np.asarray(prior, bool),
                                                      "size_prior": prior_info, "method": method,
-                                                     "mask_clean": clean_info}
+                                                     "mask_clean": clean_info, "flush": flush_info}
     return grains, np.asarray(phases, np.int8)
 
 
@@ -727,7 +740,7 @@ def _union_labels(g, n, pa, pb, merge):
 
 
 def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_PX, frag_px=30, rho=None,
-               size_prior=True, area_rule=False, dominant_spread=False):
+               size_prior=True, area_rule=False, dominant_spread=False, flush=False):
     """Split a binary aggregate mask into grains, also where they are packed densely.
 
     1. **Markers**: the regional maxima of the distance transform with a dynamic of at least ``h_px``
@@ -776,12 +789,46 @@ def split_mask(mask, *, h_px=H_MARKER_PX, concavity=CONCAVITY, h_interior_px=H_P
         lut3[g2.ravel()] = g3.ravel()
         np.maximum.at(o2, lut3, over)
         over = o2
+    if flush:
+        g3, m3, over, finfo = _apply_flush(g3, m3, mask, dist, rho, over, flush)
     under = under_seg_scores(g3, m3, mask, rho)
     sc = {"over_seg": over, "under_seg": under, "rho_px": rho}
+    if flush:
+        sc["flush"] = finfo
     if size_prior:
         g3, m3, sc = _apply_size_prior(g3, m3, mask, sc, rho, dist, 0.0, area_rule, dominant_spread)
     sc["over_seg"] = np.maximum(sc["over_seg"], fragment_scores(g3, m3, dist))
     return g3, sc
+
+
+def _carry(g_old, g_new, m_new, score):
+    """Per new label: the largest score of the old labels its pixels had."""
+    out = np.zeros(m_new + 1)
+    sel = g_new > 0
+    np.maximum.at(out, g_new[sel], np.asarray(score)[g_old[sel]])
+    return out
+
+
+def _apply_flush(g, m, mask, dist, rho, over, flush):
+    """:mod:`imaging._flush` on a concavity split: cut pieces along chords between their own notches,
+    then merge pieces whose union is one convex stone cut across (``flush``: 'split_merge' both in
+    this order, 'merge_split' the other way, 'split' or 'merge' one). The scores go with the pixels."""
+    from ._flush import chord_split, convex_merge_pairs
+
+    from ._flush import CHORD_PART_PEAK
+
+    info = {"n_chord_cuts": 0, "n_convex_merges": 0}
+    med_peak = float(np.median(ndi.maximum(dist, g, np.arange(1, m + 1)))) if m else 0.0
+    if flush in ("split", "split_merge"):
+        g2, m2, info["n_chord_cuts"] = chord_split(g, m, rho, min_part_peak=CHORD_PART_PEAK * med_peak)
+        over, g, m = _carry(g, g2, m2, over), g2, m2
+    if flush in ("merge", "split_merge", "merge_split"):
+        g2, m2, info["n_convex_merges"] = convex_merge_pairs(g, m, mask, dist, rho)
+        over, g, m = _carry(g, g2, m2, over), g2, m2
+    if flush == "merge_split":
+        g2, m2, info["n_chord_cuts"] = chord_split(g, m, rho, min_part_peak=CHORD_PART_PEAK * med_peak)
+        over, g, m = _carry(g, g2, m2, over), g2, m2
+    return g, m, over, info
 
 
 #: fragment_scores: a grain with area / (pi peak^2) at FRAGMENT_RATIO scores 0, at FRAGMENT_RATIO - 0.4 scores 1

@@ -89,6 +89,7 @@ class Result:
                 "area_split_ratio": sp.get("area_split_ratio", {}),
                 **({"size_prior_not_used": sp["why_not"]} if "why_not" in sp else {}),
                 **({"size_prior_no_area_split": sp["why_not_by_notch"]} if "why_not_by_notch" in sp else {}),
+                **({"flush": self.segmentation["flush"]} if "flush" in self.segmentation else {}),
                 "n_unsure_over": n_o, "n_unsure_under": n_u,
                 "mean_over_seg": round(float(np.nanmean(o)), 4), "mean_under_seg": round(float(np.nanmean(u)), 4),
                 "n_grains_range": [n - (n_o + 1) // 2, n + n_u],
@@ -390,6 +391,8 @@ def process_image(image, *, pixel_mm=None, diameter_mm=None, disk_mm, labels=Fal
             seg["size_prior"]["why_not"] = {PHASES[int(k)]: v for k, v in sp["why_not"].items()}
         if "why_not_by_notch" in sp:
             seg["size_prior"]["why_not_by_notch"] = {PHASES[int(k)]: v for k, v in sp["why_not_by_notch"].items()}
+    if gscores and isinstance(gscores.get("flush"), dict):  # imaging._flush: chord cuts and convex merges
+        seg["flush"] = {k: gscores["flush"][k] for k in ("used", "mode", "n_chord_cuts", "n_convex_merges")}
     # grains cut by the outline (slivers at the edge of a core): not "retained" grains for the disk check
     rim = outline.mask & ~(cv2.erode(outline.mask.astype(np.uint8), np.ones((3, 3), np.uint8),
                                      borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0)

@@ -311,3 +311,103 @@ def test_polygons_at_90_percent_are_not_cut_by_a_small_typical_area(seed):
     assert n_old > 1.3 * n_true, (n_old, n_true)  # the failure this guards against
     assert abs(n_new - n_true) <= 0.20 * n_true, (n_new, n_true)
     assert "sigma_log_area_with_largest" in sc["size_prior"]
+
+
+# ------------------------------------------------------------------ flush contacts (imaging._flush)
+
+def _rect_labels(shape, rects):
+    """A grain-id image of axis-aligned rectangles (r0, r1, c0, c1), ids 1.. in order."""
+    g = np.zeros(shape, np.int32)
+    for k, (r0, r1, c0, c1) in enumerate(rects, start=1):
+        g[r0:r1, c0:c1] = k
+    return g
+
+
+def test_chord_split_cuts_two_flush_stones_along_their_contact():
+    # two rectangles pressed flush along a face (one piece, no saddle, no line): the face's two ends are
+    # notches of the piece's own outline, and the chord between them is the contact
+    from imaging._flush import chord_split
+
+    truth = _rect_labels((160, 200), [(60, 100, 40, 80), (45, 115, 80, 140)])
+    piece = (truth > 0).astype(np.int32)
+    g, m, n_cuts = chord_split(piece, 1, rho=5.0, min_part_peak=5.0)
+    assert (m, n_cuts) == (2, 1)
+    for k in (1, 2):  # each true stone is one of the two parts (the cut on the face, within a pixel)
+        own = np.bincount(g[truth == k], minlength=3)[1:]
+        assert own.max() >= 0.97 * (truth == k).sum()
+        assert np.argmax(own) != np.argmax(np.bincount(g[truth == 3 - k], minlength=3)[1:])
+
+
+def test_chord_split_leaves_a_convex_stone_and_a_sliver():
+    # a single convex stone has no notch of its own: nothing to cut; a sliver (narrower than
+    # CHORD_PART_PEAK median peaks) flush on a stone is not a stone of its own either
+    from imaging._flush import chord_split
+
+    one = _rect_labels((120, 120), [(20, 100, 30, 90)])
+    assert chord_split(one, 1, rho=5.0)[1:] == (1, 0)
+    sliver = (_rect_labels((160, 200), [(60, 100, 40, 80), (50, 110, 80, 88)]) > 0).astype(np.int32)
+    assert chord_split(sliver, 1, rho=5.0, min_part_peak=5.0)[1:] == (1, 0)
+    assert chord_split(sliver, 1, rho=5.0, min_part_peak=0.0)[1:] == (2, 1)  # the same cut with no size floor
+
+
+def test_convex_merge_joins_a_stone_cut_across_but_not_two_stones():
+    # a 40 x 90 stone cut across by a line (two pieces whose union is the convex stone: no notch of its
+    # own where the line meets the mortar, the line on the distance-transform ridge) beside two
+    # different stones pressed flush (their union is notched at the contact's ends)
+    import cv2
+
+    from imaging._flush import convex_merge_pairs
+
+    g = _rect_labels((200, 260), [(30, 70, 20, 65), (30, 70, 65, 110), (110, 150, 40, 90), (95, 165, 90, 150)])
+    mask = (g > 0).astype(np.uint8)
+    dist = cv2.distanceTransform(mask, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    g2, m2, n_merge = convex_merge_pairs(g, 4, mask, dist, rho=5.0)
+    assert (m2, n_merge) == (3, 1)
+    assert g2[50, 30] == g2[50, 100]  # the cut stone is one grain again
+    assert g2[130, 60] != g2[130, 120]  # the two flush stones stay two
+
+
+def _over_and_lost(truth, grains):
+    """Pieces that are not the main piece of the stone holding most of them (a stone cut in two gives
+    one), and stones that are no piece's main stone (merged into a neighbour's piece)."""
+    k, n = int(truth.max()), int(grains.max())
+    cnt = np.bincount(grains.ravel().astype(np.int64) * (k + 1) + truth.ravel(),
+                      minlength=(n + 1) * (k + 1)).reshape(n + 1, k + 1)
+    cnt[:, 0] = 0
+    cnt[0] = 0
+    own = cnt[1:].argmax(1)
+    main = cnt.argmax(0)
+    over = int(np.count_nonzero(main[own] != np.arange(1, n + 1)))
+    return over, k - np.unique(own).size
+
+
+@pytest.mark.parametrize("coverage", [0.75, 0.85])
+def test_flush_steps_cut_fewer_polygons_across(coverage):
+    # angular stones pressed flush (tests/imaging/indep.polygon_mosaic, seeds held out from the
+    # development seeds 1-8): the watershed's lines cross stones beside the flush contacts; the
+    # chord cuts and convex merges leave fewer pieces cut off a stone, no more stones without a
+    # piece of their own, and a count nearer the truth than without them (main before branch poly2)
+    from indep import polygon_mosaic
+
+    tot = {False: np.zeros(3), "auto": np.zeros(3)}
+    for seed in (9, 10, 11):
+        g, mask, _ = polygon_mosaic(400, 400, coverage, seed=seed, noise=False)
+        lab = np.where(mask > 0, 2, 1).astype(np.uint8)
+        for fl in tot:
+            gg, _, sc = separate_grains(lab, 0.1, flush=fl, return_scores=True)
+            over, lost = _over_and_lost(g, gg)
+            tot[fl] += (over, lost, abs(int(gg.max()) - int(g.max())))
+        assert sc["flush"]["used"] and sc["flush"]["n_convex_merges"] > 0
+    assert tot["auto"][0] <= 0.85 * tot[False][0], tot
+    assert tot["auto"][1] <= tot[False][1], tot
+    assert tot["auto"][2] < tot[False][2], tot
+
+
+def test_flush_steps_hold_the_ellipse_count_at_75_percent():
+    # the ellipse packings were counted within 10 % before; the merges of their over-split pieces must
+    # not take that away (held-out seeds)
+    for seed in (9, 10, 11):
+        g, _ = ellipse_mosaic(400, 400, 34, 0.75, seed=seed)
+        n, sc = _count(np.where(g > 0, 2, 1).astype(np.uint8))
+        assert sc["flush"]["used"]
+        assert abs(n - int(g.max())) <= 0.10 * int(g.max()), (seed, n, int(g.max()))

@@ -1,0 +1,243 @@
+"""Flush contacts: moving the watershed's lines onto the straight contacts between convex stones.
+
+Two stones pressed flush along a face leave no valley in the distance transform at the face, so the
+flooding's lines do not follow it: a stone is cut by a line that runs from one mortar pocket to
+another across it (a piece too many), while a smaller stone flush against a larger one has no
+regional maximum of its own and goes into its neighbour's piece (a piece too few). Two steps after
+the concavity rule (:func:`imaging._grains.split_mask`) correct both where the geometry says so:
+
+1. :func:`chord_split` — a piece whose own outline has two notches (the ends of a contact) is cut
+   along the straight chord between them when the chord lies inside it and both parts are convex:
+   a flush contact between two convex stones is such a chord.
+2. :func:`convex_merge_pairs` — two adjacent pieces are merged when their line crosses the
+   distance-transform ridge (saddle near the lower peak), the union of the two has no notch of its
+   own where the line meets the mortar (the notch the whole mask shows there belongs to a third
+   stone) and the union is convex: a stone cut across, not two stones.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from scipy import ndimage as ndi
+
+#: separate_grains(flush='auto') runs both steps where the stones cover less than this share of the
+#: specimen (and the concavity rule runs, above 70 %). Above it long flush contacts between two
+#: *different* convex stones are common, and their union passes the convex-merge test: on the
+#: ellipse packings at 88 / 90 % (seeds 1-8) the mean count went from -3.2 / -2.3 % to -7.4 / -8.6 %
+#: with the steps (the size prior there counts stones by the typical area of the single pieces,
+#: which the merges of fragments raise); at 75-85 % they hold it (bench/imaging.py, docs/imaging.md)
+FLUSH_COVERAGE = 0.865
+#: a point of a piece's outline is a notch when the share of the piece's own pixels in the disk there
+#: is at least this (as the under-segmentation score: a straight edge 0.56-0.61, a 240° notch 0.67)
+NOTCH = 0.72
+#: chord_split keeps a cut when both parts have at least this solidity ...
+PART_SOLIDITY = 0.90
+#: ... and the smaller part is at least this share of the smaller part's ... (see min area below)
+#: a part smaller than this many pixels is not a stone (as frag_px)
+PART_MIN_PX = 30
+#: ... and each part at least this inscribed radius, in median piece peaks (a stone, not a sliver)
+CHORD_PART_PEAK = 0.4
+#: convex_merge_pairs: saddle / lower peak at least this (the line crosses the ridge, not a valley)
+MERGE_SADDLE = 0.80
+#: ... the union's own concavity where the line meets the mortar at most this (no notch of its own)
+MERGE_UNION_NOTCH = 0.64
+#: ... and the union's solidity at least this
+MERGE_SOLIDITY = 0.94
+
+
+def _disk(rho):
+    k = max(1, int(round(rho)))
+    ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1)).astype(np.float32)
+    return ker / ker.sum(), k
+
+
+def _solidity(own):
+    """Pixel area / convex-hull area of the pixel squares (hull of the centres grown by half a pixel)."""
+    from ._grains import _hull_of
+
+    cnts, _ = cv2.findContours(own.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if not cnts:
+        return 0.0
+    pts = np.concatenate([c[:, 0, :] for c in cnts]).astype(np.float32)
+    if len(pts) < 3:
+        return 1.0
+    return min(1.0, float(own.sum()) / max(_hull_of(pts)[1], 1.0))
+
+
+def _peak(part):
+    """The part's own inscribed radius (px): the maximum of its distance transform."""
+    return float(cv2.distanceTransform(part.astype(np.uint8), cv2.DIST_L2, 3).max())
+
+
+def _notch_apexes(own, ker, rows, cols, r0, c0, max_n=8):
+    """The notches of a piece's outline (not on the image frame): per notch, its apex (row, col) in
+    the window, the pixel of the largest own share."""
+    Mo = cv2.filter2D(own.astype(np.float32), -1, ker, borderType=cv2.BORDER_CONSTANT)
+    edge = (own > 0) & (cv2.erode(own.astype(np.uint8), np.ones((3, 3), np.uint8),
+                                  borderType=cv2.BORDER_CONSTANT, borderValue=0) == 0)
+    rr, cc = np.nonzero(edge)
+    frame = (rr + r0 <= 1) | (cc + c0 <= 1) | (rr + r0 >= rows - 2) | (cc + c0 >= cols - 2)
+    edge[rr[frame], cc[frame]] = False
+    hot = edge & (Mo >= NOTCH)
+    if not hot.any():
+        return []
+    lab, n = ndi.label(cv2.dilate(hot.astype(np.uint8), np.ones((3, 3), np.uint8)) & own.astype(np.uint8) & edge,
+                       structure=np.ones((3, 3)))
+    if n < 2:
+        return []
+    best = ndi.maximum_position(Mo * hot, lab, np.arange(1, n + 1))
+    val = np.asarray(ndi.maximum(Mo * hot, lab, np.arange(1, n + 1)))
+    order = np.argsort(-val)[:max_n]
+    return [best[t] for t in order]
+
+
+def _cut(own, a, b):
+    """The piece cut along the segment a-b (row, col): (labels of its 4-connected parts, count), or
+    None where the segment leaves the piece."""
+    n_s = int(np.ceil(2 * np.hypot(b[0] - a[0], b[1] - a[1]))) + 1
+    t = np.linspace(0.0, 1.0, n_s)
+    r = np.rint(a[0] + t * (b[0] - a[0])).astype(int)
+    c = np.rint(a[1] + t * (b[1] - a[1])).astype(int)
+    if not own[r, c].all():
+        return None
+    cut = own.astype(np.uint8).copy()
+    cv2.line(cut, (int(a[1]), int(a[0])), (int(b[1]), int(b[0])), 0, 1, lineType=cv2.LINE_8)
+    n, lab = cv2.connectedComponents(cut, connectivity=4)
+    return lab, n - 1
+
+
+def chord_split(g, m, rho, *, part_solidity=PART_SOLIDITY, part_min_px=PART_MIN_PX, min_part_peak=0.0, rounds=3):
+    """Cut pieces of ``g`` (labels 1..m) along the straight chord between two notches of their own
+    outline where the chord lies inside the piece and both parts are convex (solidity at least
+    ``part_solidity``, at least ``part_min_px`` pixels each, and more convex than the piece). Up to
+    ``rounds`` cuts per piece (a piece of three stones needs two). The cut's pixels go to the nearer
+    part. Returns (labels 1..m2, m2, number of cuts)."""
+    ker, k = _disk(rho)
+    rows, cols = g.shape
+    out = g.copy()
+    nxt = m
+    n_cuts = 0
+    todo = list(range(1, m + 1))
+    for _ in range(rounds):
+        if not todo:
+            break
+        objs = ndi.find_objects(out, max_label=nxt)
+        new_todo = []
+        for i in todo:
+            sl = objs[i - 1] if i - 1 < len(objs) else None
+            if sl is None:
+                continue
+            r0, r1 = max(sl[0].start - k - 1, 0), min(sl[0].stop + k + 1, rows)
+            c0, c1 = max(sl[1].start - k - 1, 0), min(sl[1].stop + k + 1, cols)
+            win = out[r0:r1, c0:c1]
+            own = win == i
+            area = int(own.sum())
+            if area < 2 * part_min_px:
+                continue
+            apex = _notch_apexes(own, ker, rows, cols, r0, c0)
+            if len(apex) < 2:
+                continue
+            sol0 = _solidity(own)
+            best = None
+            for x in range(len(apex)):
+                for y in range(x + 1, len(apex)):
+                    res = _cut(own, apex[x], apex[y])
+                    if res is None:
+                        continue
+                    lab, n = res
+                    if n < 2:
+                        continue
+                    sizes = np.bincount(lab.ravel(), minlength=n + 1)[1:]
+                    big = np.argsort(-sizes)[:2] + 1
+                    if sizes[big[1] - 1] < part_min_px or sizes[big - 1].sum() < 0.97 * area:
+                        continue
+                    if min_part_peak > 0 and min(_peak(lab == big[0]), _peak(lab == big[1])) < min_part_peak:
+                        continue
+                    s = min(_solidity(lab == big[0]), _solidity(lab == big[1]))
+                    if s >= part_solidity and s > sol0 + 0.02 and (best is None or s > best[0]):
+                        best = (s, lab, big)
+            if best is None:
+                continue
+            _, lab, big = best
+            # every pixel of the piece to the nearer of the two parts
+            part = np.where(lab == big[0], 1, np.where(lab == big[1], 2, 0))
+            _, (ir, ic) = ndi.distance_transform_edt(part == 0, return_indices=True)
+            near = part[ir, ic]
+            nxt += 1
+            win[own & (near == 2)] = nxt
+            n_cuts += 1
+            new_todo += [i, nxt]
+        todo = new_todo
+    return out, nxt, n_cuts
+
+
+def convex_merge_pairs(g, m, mask, dist, rho, *, saddle=MERGE_SADDLE, union_notch=MERGE_UNION_NOTCH,
+                       solidity=MERGE_SOLIDITY):
+    """Merge adjacent pieces of ``g`` whose line crosses the distance-transform ridge (saddle at least
+    ``saddle`` × the lower peak), whose union has no notch of its own where the line meets the mortar
+    (the union's own share in the disk there at most ``union_notch``) and whose union is convex
+    (solidity at least ``solidity``). Lines that do not reach the mortar are left. Greedy, the most
+    convex union first, each piece merged at most once per pass, two passes.
+    Returns (labels 1..m2, m2, number of merges)."""
+    from ._grains import _hull_of, _pairs, _union_labels, piece_hulls
+
+    ker, k = _disk(rho)
+    rows, cols = g.shape
+    bg = (cv2.dilate((np.asarray(mask) == 0).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0).ravel()
+    flat = dist.ravel()
+    n_merge = 0
+    for _ in range(2):
+        a, b, p, q = _pairs(g)
+        if a.size == 0:
+            break
+        key = a.astype(np.int64) * (m + 1) + b
+        uk, inv = np.unique(key, return_inverse=True)
+        pa, pb = uk // (m + 1), uk % (m + 1)
+        sad = np.zeros(uk.size)
+        np.maximum.at(sad, inv, np.minimum(flat[p], flat[q]))
+        pk = np.r_[0.0, np.asarray(ndi.maximum(dist, g, np.arange(1, m + 1)), float)]
+        ok = sad >= saddle * np.minimum(pk[pa], pk[pb])
+        end = bg[p] | bg[q]
+        has_end = np.bincount(inv[end], minlength=uk.size) > 0
+        ok &= has_end
+        if not ok.any():
+            break
+        hulls, area = piece_hulls(g, m)
+        objs = ndi.find_objects(g, max_label=m)
+        cand = []
+        for t in np.flatnonzero(ok):
+            i, j = int(pa[t]), int(pb[t])
+            if hulls[i] is None or hulls[j] is None:
+                continue
+            su = (area[i] + area[j]) / max(_hull_of(np.vstack([hulls[i], hulls[j]]))[1], 1.0)
+            if su < solidity:
+                continue
+            si, sj = objs[i - 1], objs[j - 1]
+            r0 = max(min(si[0].start, sj[0].start) - k - 1, 0)
+            r1 = min(max(si[0].stop, sj[0].stop) + k + 1, rows)
+            c0 = max(min(si[1].start, sj[1].start) - k - 1, 0)
+            c1 = min(max(si[1].stop, sj[1].stop) + k + 1, cols)
+            win = g[r0:r1, c0:c1]
+            U = ((win == i) | (win == j)).astype(np.float32)
+            Mu = cv2.filter2D(U, -1, ker, borderType=cv2.BORDER_CONSTANT)
+            sel = (inv == t) & end
+            pe = p[sel]
+            uc = float(Mu[pe // cols - r0, pe % cols - c0].mean())
+            if uc <= union_notch:
+                cand.append((su, i, j))
+        if not cand:
+            break
+        cand.sort(reverse=True)
+        used = set()
+        mi, mj = [], []
+        for su, i, j in cand:
+            if i in used or j in used:
+                continue
+            used |= {i, j}
+            mi.append(i)
+            mj.append(j)
+        mi, mj = np.asarray(mi, np.int64), np.asarray(mj, np.int64)
+        lut, m = _union_labels(g, m, mi, mj, np.ones(mi.size, bool))
+        g = lut[g]
+        n_merge += int(mi.size)
+    return g, m, n_merge
