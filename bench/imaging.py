@@ -1,7 +1,7 @@
 """Benchmark of the image → specimen pipeline: speed on a 2400 × 2400 photo, accuracy on five sections,
 the hard photos of issue #13 and dense packings.
 
-    python bench/imaging.py [--json OUT.json] [--repeat 3] [--seeds 5] [--dense-seeds 8] [--reference-tree DIR]
+    python bench/imaging.py [--json OUT.json] [--repeat 3] [--seeds 5] [--dense-seeds 8] [--dense-seed-start 1] [--reference-tree DIR]
                             [--realistic-seeds 3] [--realistic-pixel-mm P] [--realistic-variants NAMES]
                             [--realistic-gamma G]
                             [--speed-only | --dense-only [--dense-generators NAMES] | --realistic-only | --synthetic-only]
@@ -471,6 +471,8 @@ def main(argv=None):
     ap.add_argument("--speed-only", action="store_true", help="only the speed section")
     ap.add_argument("--dense-only", action="store_true", help="only the dense-packing section")
     ap.add_argument("--dense-seeds", type=int, default=8, help="seeds 1..N per dense packing (default 8)")
+    ap.add_argument("--dense-seed-start", type=int, default=1, metavar="S",
+                    help="first dense seed (default 1): seeds S..S+N-1, e.g. 15 for held-out seeds 15-22")
     ap.add_argument("--realistic-only", action="store_true",
                     help="only the realistic-image section (tests/imaging/realistic.py)")
     ap.add_argument("--realistic-seeds", type=int, default=3, help="seeds 1..N per realistic variant (default 3)")
@@ -494,7 +496,7 @@ def main(argv=None):
         return 0
     if a.dense_only:
         gens = a.dense_generators.split(",") if a.dense_generators else None
-        rows, ok = dense(tuple(range(1, a.dense_seeds + 1)), a.reference_tree, gens)
+        rows, ok = dense(tuple(range(a.dense_seed_start, a.dense_seed_start + a.dense_seeds)), a.reference_tree, gens)
         if a.json:
             Path(a.json).write_text(json.dumps({"dense": rows, "all_met": ok}, indent=2, default=float) + "\n")
         return 0 if ok else 1
@@ -521,7 +523,7 @@ def main(argv=None):
         return 0 if rows[0]["cpu_s"] < 5 else 1
     ok, acc, hard_rows, hard_ok = _synthetic(a, table_only=True)
     real_rows = realistic(tuple(range(1, a.realistic_seeds + 1)), a.reference_tree)
-    dense_rows, dense_ok = dense(tuple(range(1, a.dense_seeds + 1)), a.reference_tree)
+    dense_rows, dense_ok = dense(tuple(range(a.dense_seed_start, a.dense_seed_start + a.dense_seeds)), a.reference_tree)
     print(f"\nhard photos: {'all targets met' if hard_ok else 'SOME TARGETS MISSED'}; dense packings: "
           f"{'all targets met' if dense_ok else 'SOME TARGETS MISSED'}")
     ok = ok and hard_ok and dense_ok

@@ -28,20 +28,35 @@ from scipy import ndimage as ndi
 #: which the merges of fragments raise); at 75-85 % they hold it (bench/imaging.py, docs/imaging.md)
 FLUSH_COVERAGE = 0.865
 #: a point of a piece's outline is a notch when the share of the piece's own pixels in the disk there
-#: is at least this (as the under-segmentation score: a straight edge 0.56-0.61, a 240° notch 0.67)
+#: is at least this (a straight edge scores 0.56-0.61, a 240° notch 0.67). Of the chords between
+#: notches of 0.70 (seeds 1-8 at 75 / 85 %, clean polygons, ellipses, make_mosaic, matched to the
+#: truth) only a third were true contacts: the others ended on a notch of 0.70-0.73, where a
+#: neighbour's fragment meets the stone; the true contacts' weaker end 0.71-0.87 (median 0.73-0.76)
 NOTCH = 0.72
-#: chord_split keeps a cut when both parts have at least this solidity ...
+#: chord_split keeps a cut when both parts have at least this solidity (and more than the piece + 0.02)
 PART_SOLIDITY = 0.90
-#: ... and the smaller part is at least this share of the smaller part's ... (see min area below)
 #: a part smaller than this many pixels is not a stone (as frag_px)
 PART_MIN_PX = 30
-#: ... and each part at least this inscribed radius, in median piece peaks (a stone, not a sliver)
+#: ... each part's own inscribed radius at least this many median piece peaks: a stone, not a sliver
+#: (the stones a cut recovered had 0.45-0.95, median 0.57-0.77; the slivers and cuts across one stone
+#: median 0.29-0.51)
 CHORD_PART_PEAK = 0.4
-#: convex_merge_pairs: saddle / lower peak at least this (the line crosses the ridge, not a valley)
+#: ... and each part's own inscribed radius at least this share of the whole mask's distance-transform
+#: maximum inside it: a stone flush against another keeps its own width, a sliver of a neighbour cut
+#: off by a watershed line lies where the whole mask is wide (recovered stones 0.69-0.74 median,
+#: slivers 0.52-0.57, cuts across one stone 0.56-0.68)
+CHORD_PART_RATIO = 0.6
+#: convex_merge_pairs: saddle / lower peak at least this (the line crosses the ridge, not a valley).
+#: Lines between two pieces of one stone (seeds 1-8, 75 / 85 %): saddle / peak 0.76-0.97 (5-95 %),
+#: against a median of 0.43-0.74 for true contacts
 MERGE_SADDLE = 0.80
-#: ... the union's own concavity where the line meets the mortar at most this (no notch of its own)
+#: ... the union's own concavity where the line meets the mortar at most this (no notch of its own):
+#: one stone's pieces 0.49-0.74 (5-95 %, median 0.59-0.63), true contacts 0.59-0.91 (median 0.67-0.80)
 MERGE_UNION_NOTCH = 0.64
-#: ... and the union's solidity at least this
+#: ... and the union's solidity at least this (one stone's pieces median 0.89-0.95, true contacts
+#: 0.79-0.82). With the three tests, 8 seeds at 75 / 85 %: 36 / 37 of 110 / 152 one-stone lines merged on
+#: the polygons against 1 / 3 true contacts; ellipses 27 / 23 against 8 / 18; make_mosaic 8 / 6
+#: against 0 / 2. Looser (0.66, 0.90) merges more contacts than pieces on the ellipses at 85 %
 MERGE_SOLIDITY = 0.94
 
 
@@ -106,10 +121,59 @@ def _cut(own, a, b):
     return lab, n - 1
 
 
-def chord_split(g, m, rho, *, part_solidity=PART_SOLIDITY, part_min_px=PART_MIN_PX, min_part_peak=0.0, rounds=3):
+def _best_chord(own, ker, rows, cols, r0, c0, dw, *, part_solidity, part_min_px, min_part_peak, part_ratio):
+    """The best straight cut of the piece ``own`` (a window at r0, c0 of the image; ``dw`` the whole
+    mask's distance transform there or None) between two notches of its own outline: (the smaller
+    part's solidity, the labels of the window, the two parts' labels), or None where no chord gives
+    two convex parts of stone size."""
+    area = int(own.sum())
+    if area < 2 * part_min_px:
+        return None
+    apex = _notch_apexes(own, ker, rows, cols, r0, c0)
+    if len(apex) < 2:
+        return None
+    best = None
+    for x in range(len(apex)):
+        for y in range(x + 1, len(apex)):
+            res = _cut(own, apex[x], apex[y])
+            if res is None:
+                continue
+            lab, n = res
+            if n < 2:
+                continue
+            sizes = np.bincount(lab.ravel(), minlength=n + 1)[1:]
+            big = np.argsort(-sizes)[:2] + 1
+            if sizes[big[1] - 1] < part_min_px or sizes[big - 1].sum() < 0.97 * area:
+                continue
+            parts = [lab == t for t in big]
+            pk = [_peak(q) for q in parts]
+            if min(pk) < min_part_peak:
+                continue
+            if dw is not None and part_ratio > 0 and \
+                    min(pk[t] / max(float(dw[parts[t]].max()), 1e-9) for t in (0, 1)) < part_ratio:
+                continue
+            sol = min(_solidity(parts[0]), _solidity(parts[1]))
+            if sol >= part_solidity and (best is None or sol > best[0]):
+                best = (sol, lab, big)
+    return best
+
+
+def _assign_cut(win, own, lab, big, id_a, id_b):
+    """Every pixel of ``own`` to the nearer of the two parts (the cut's own pixels included)."""
+    part = np.where(lab == big[0], 1, np.where(lab == big[1], 2, 0))
+    _, (ir, ic) = ndi.distance_transform_edt(part == 0, return_indices=True)
+    near = part[ir, ic]
+    win[own & (near == 1)] = id_a
+    win[own & (near == 2)] = id_b
+
+
+def chord_split(g, m, rho, *, part_solidity=PART_SOLIDITY, part_min_px=PART_MIN_PX, min_part_peak=0.0, dist=None,
+                part_ratio=0.0, rounds=3):
     """Cut pieces of ``g`` (labels 1..m) along the straight chord between two notches of their own
     outline where the chord lies inside the piece and both parts are convex (solidity at least
-    ``part_solidity``, at least ``part_min_px`` pixels each, and more convex than the piece). Up to
+    ``part_solidity``, at least ``part_min_px`` pixels each, and more convex than the piece), each part
+    at least ``min_part_peak`` px of inscribed radius and (with ``dist``, the whole mask's distance
+    transform) at least ``part_ratio`` × the whole mask's distance-transform maximum inside it. Up to
     ``rounds`` cuts per piece (a piece of three stones needs two). The cut's pixels go to the nearer
     part. Returns (labels 1..m2, m2, number of cuts)."""
     ker, k = _disk(rho)
@@ -131,40 +195,13 @@ def chord_split(g, m, rho, *, part_solidity=PART_SOLIDITY, part_min_px=PART_MIN_
             c0, c1 = max(sl[1].start - k - 1, 0), min(sl[1].stop + k + 1, cols)
             win = out[r0:r1, c0:c1]
             own = win == i
-            area = int(own.sum())
-            if area < 2 * part_min_px:
+            best = _best_chord(own, ker, rows, cols, r0, c0, None if dist is None else dist[r0:r1, c0:c1],
+                               part_solidity=part_solidity, part_min_px=part_min_px, min_part_peak=min_part_peak,
+                               part_ratio=part_ratio)
+            if best is None or best[0] <= _solidity(own) + 0.02:
                 continue
-            apex = _notch_apexes(own, ker, rows, cols, r0, c0)
-            if len(apex) < 2:
-                continue
-            sol0 = _solidity(own)
-            best = None
-            for x in range(len(apex)):
-                for y in range(x + 1, len(apex)):
-                    res = _cut(own, apex[x], apex[y])
-                    if res is None:
-                        continue
-                    lab, n = res
-                    if n < 2:
-                        continue
-                    sizes = np.bincount(lab.ravel(), minlength=n + 1)[1:]
-                    big = np.argsort(-sizes)[:2] + 1
-                    if sizes[big[1] - 1] < part_min_px or sizes[big - 1].sum() < 0.97 * area:
-                        continue
-                    if min_part_peak > 0 and min(_peak(lab == big[0]), _peak(lab == big[1])) < min_part_peak:
-                        continue
-                    s = min(_solidity(lab == big[0]), _solidity(lab == big[1]))
-                    if s >= part_solidity and s > sol0 + 0.02 and (best is None or s > best[0]):
-                        best = (s, lab, big)
-            if best is None:
-                continue
-            _, lab, big = best
-            # every pixel of the piece to the nearer of the two parts
-            part = np.where(lab == big[0], 1, np.where(lab == big[1], 2, 0))
-            _, (ir, ic) = ndi.distance_transform_edt(part == 0, return_indices=True)
-            near = part[ir, ic]
             nxt += 1
-            win[own & (near == 2)] = nxt
+            _assign_cut(win, own, best[1], best[2], i, nxt)
             n_cuts += 1
             new_todo += [i, nxt]
         todo = new_todo

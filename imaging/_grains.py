@@ -815,18 +815,20 @@ def _apply_flush(g, m, mask, dist, rho, over, flush):
     this order, 'merge_split' the other way, 'split' or 'merge' one). The scores go with the pixels."""
     from ._flush import chord_split, convex_merge_pairs
 
-    from ._flush import CHORD_PART_PEAK
+    from ._flush import CHORD_PART_PEAK, CHORD_PART_RATIO
 
     info = {"n_chord_cuts": 0, "n_convex_merges": 0}
     med_peak = float(np.median(ndi.maximum(dist, g, np.arange(1, m + 1)))) if m else 0.0
     if flush in ("split", "split_merge"):
-        g2, m2, info["n_chord_cuts"] = chord_split(g, m, rho, min_part_peak=CHORD_PART_PEAK * med_peak)
+        g2, m2, info["n_chord_cuts"] = chord_split(g, m, rho, min_part_peak=CHORD_PART_PEAK * med_peak, dist=dist,
+                                                   part_ratio=CHORD_PART_RATIO)
         over, g, m = _carry(g, g2, m2, over), g2, m2
     if flush in ("merge", "split_merge", "merge_split"):
         g2, m2, info["n_convex_merges"] = convex_merge_pairs(g, m, mask, dist, rho)
         over, g, m = _carry(g, g2, m2, over), g2, m2
     if flush == "merge_split":
-        g2, m2, info["n_chord_cuts"] = chord_split(g, m, rho, min_part_peak=CHORD_PART_PEAK * med_peak)
+        g2, m2, info["n_chord_cuts"] = chord_split(g, m, rho, min_part_peak=CHORD_PART_PEAK * med_peak, dist=dist,
+                                                   part_ratio=CHORD_PART_RATIO)
         over, g, m = _carry(g, g2, m2, over), g2, m2
     return g, m, over, info
 
