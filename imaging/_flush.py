@@ -21,12 +21,16 @@ import numpy as np
 from scipy import ndimage as ndi
 
 #: separate_grains(flush='auto') runs both steps where the stones cover less than this share of the
-#: specimen (and the concavity rule runs, above 70 %). Above it long flush contacts between two
-#: *different* convex stones are common, and their union passes the convex-merge test: on the
-#: ellipse packings at 88 / 90 % (seeds 1-8) the mean count went from -3.2 / -2.3 % to -7.4 / -8.6 %
-#: with the steps (the size prior there counts stones by the typical area of the single pieces,
-#: which the merges of fragments raise); at 75-85 % they hold it (bench/imaging.py, docs/imaging.md)
-FLUSH_COVERAGE = 0.865
+#: specimen (and more than 70 %, where the concavity rule runs): below the size prior
+#: (imaging._dense.PRIOR_COVERAGE), where the watershed's pieces are the count. Where the size prior
+#: runs, its statistics (the typical area and the log-area spreads of the single-looking pieces, and
+#: the thresholds set on them) are those of the pieces without the steps, and the steps move them
+#: across those thresholds: with the steps up to 86.5 % coverage a noisy polygon mask at 85 % (seed 22)
+#: went from +2.3 to +37.5 % (its spread with the largest stones from 0.92 to 0.64, under 0.66, so the
+#: size prior cut large stones again), the ellipses at 85 % from +3.8 to -5.2 % mean (seeds 15-22; the
+#: merges raise the typical area), and the polygons at 85 % did not gain (mean |e| 9.5 -> 9.9 %,
+#: seeds 15-22; 10.2 -> 6.0 % on the development seeds 1-8)
+FLUSH_COVERAGE = 0.80
 #: a point of a piece's outline is a notch when the share of the piece's own pixels in the disk there
 #: is at least this (a straight edge scores 0.56-0.61, a 240° notch 0.67). Of the chords between
 #: notches of 0.70 (seeds 1-8 at 75 / 85 %, clean polygons, ellipses, make_mosaic, matched to the

@@ -381,8 +381,7 @@ def _over_and_lost(truth, grains):
     return over, k - np.unique(own).size
 
 
-@pytest.mark.parametrize("coverage", [0.75, 0.85])
-def test_flush_steps_cut_fewer_polygons_across(coverage):
+def test_flush_steps_cut_fewer_polygons_across(coverage=0.75):
     # angular stones pressed flush (tests/imaging/indep.polygon_mosaic, seeds held out from the
     # development seeds 1-8): the watershed's lines cross stones beside the flush contacts; the
     # chord cuts and convex merges leave fewer pieces cut off a stone, no more stones without a
