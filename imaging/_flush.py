@@ -37,6 +37,10 @@ FLUSH_COVERAGE = 0.80
 #: truth) only a third were true contacts: the others ended on a notch of 0.70-0.73, where a
 #: neighbour's fragment meets the stone; the true contacts' weaker end 0.71-0.87 (median 0.73-0.76)
 NOTCH = 0.72
+#: ... on the piece closed by a disk of this radius (px) first: the bite of a pin hole into the outline
+#: (radius 1-2.5 px in the noisy polygon masks) is no contact's end (without it a 300² noisy polygon
+#: mask at 75 %, seed 5, went from +17.8 to +22.2 %: three chords between bites; radius 1 kept two)
+NOTCH_CLOSE = 2
 #: chord_split keeps a cut when both parts have at least this solidity (and more than the piece + 0.02)
 PART_SOLIDITY = 0.90
 #: a part smaller than this many pixels is not a stone (as frag_px)
@@ -110,14 +114,14 @@ def _notch_apexes(own, ker, rows, cols, r0, c0, max_n=8):
     return [best[t] for t in order]
 
 
-def _cut(own, a, b):
+def _cut(own, a, b, inside=None):
     """The piece cut along the segment a-b (row, col): (labels of its 4-connected parts, count), or
     None where the segment leaves the piece."""
     n_s = int(np.ceil(2 * np.hypot(b[0] - a[0], b[1] - a[1]))) + 1
     t = np.linspace(0.0, 1.0, n_s)
     r = np.rint(a[0] + t * (b[0] - a[0])).astype(int)
     c = np.rint(a[1] + t * (b[1] - a[1])).astype(int)
-    if not own[r, c].all():
+    if not (own if inside is None else inside)[r, c].all():
         return None
     cut = own.astype(np.uint8).copy()
     cv2.line(cut, (int(a[1]), int(a[0])), (int(b[1]), int(b[0])), 0, 1, lineType=cv2.LINE_8)
@@ -133,13 +137,20 @@ def _best_chord(own, ker, rows, cols, r0, c0, dw, *, part_solidity, part_min_px,
     area = int(own.sum())
     if area < 2 * part_min_px:
         return None
-    apex = _notch_apexes(own, ker, rows, cols, r0, c0)
+    # notches judged on the piece closed by a disk of NOTCH_CLOSE px: a pin hole bitten into the outline
+    # (radius 1-2.5 px) is no contact's end, a contact's wedge runs far into the mortar
+    closed = own
+    if NOTCH_CLOSE > 0:
+        kc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * NOTCH_CLOSE + 1, 2 * NOTCH_CLOSE + 1))
+        closed = cv2.morphologyEx(own.astype(np.uint8), cv2.MORPH_CLOSE, kc, borderType=cv2.BORDER_CONSTANT,
+                                  borderValue=0) > 0
+    apex = _notch_apexes(closed, ker, rows, cols, r0, c0)
     if len(apex) < 2:
         return None
     best = None
     for x in range(len(apex)):
         for y in range(x + 1, len(apex)):
-            res = _cut(own, apex[x], apex[y])
+            res = _cut(own, apex[x], apex[y], closed)
             if res is None:
                 continue
             lab, n = res
