@@ -28,8 +28,9 @@ def add_arguments(p):
                    help="diagnose the DEM on this virtual test instead of a rheology model: itt (measured ITT curves, "
                         "dem2d), dsr (measured DSR sweeps of the mastic/binder, the dem3d virtual DSR) or dynmod "
                         "(measured |E*| sweeps of a mixture, the dem3d tension-compression prism)")
-    g.add_argument("--specimens", metavar="DIR", help="--dem: folder with DIR/SPECIMEN.npz of every measured specimen "
-                   "(--dem dsr/dynmod: dem3d specimens, optional)")
+    g.add_argument("--specimens", metavar="DIR", help="--dem: folder with DIR/SPECIMEN.npz of every measured specimen, "
+                   "or DIR/SPECIMEN/*.npz: a stack of sections through its thickness (--dem dsr/dynmod: dem3d "
+                   "specimens, optional)")
     g.add_argument("--params", metavar="START.json", help="--dem: start parameter set (dem2d JSON; --dem dsr/dynmod: a "
                    "dem3d mastic P.json or an asphalt-dem fit JSON)")
     g.add_argument("--preset", help="--dem: start from a named preset instead (default sheng2020; --dem dsr/dynmod: a "

@@ -349,7 +349,8 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--scheduler", default=None, help="a Dask scheduler address (default: a LocalCluster)")
     ap.add_argument("--max-iter", type=int, default=5)
-    ap.add_argument("--quick", action="store_true", help="one section per lane, 3 calibration iterations")
+    ap.add_argument("--quick", action="store_true", help="one section per lane (with --stack: the stack's N), 3 "
+                                                         "calibration iterations")
     ap.add_argument("--no-softening", action="store_true")
     ap.add_argument("--softening-gf", default="estimate",
                     help="G_f of the softening bonds (J/m²) while diagnose.dem has no softening effect to fit it: "
@@ -580,13 +581,24 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
         flat = [next(all_res) for _ in jobs]
         results = pk.combine(flat)
         row, per = row_errors(dsk, results, lab_by_id, summ)
+        if a.stack:  # how many of the row's readings rest on a section's held last load (protocol.STACK_FILL)
+            from diagnose.dem.protocol import stack_hold_flags
+
+            fl = [stack_hold_flags(r, float(ms.displacement_mm[-1])) for ms, r in zip(dsk.specimens, results)
+                  if r.get("status") == "ok"]
+            row["stack_hold"] = {"specimens": len(fl), "peak_beyond_a_held_end": sum(f.get("peak", False) for f in fl),
+                                 "last_point_beyond_a_held_end": sum(f.get("last_point", False) for f in fl),
+                                 "hold_minus_zero_max_pct": [round(r["stack"]["hold_minus_zero_max_pct"], 2)
+                                                             for r in results if r.get("stack")]}
         e0 = stack_energy(flat[:len(pk.section_settings[0])])
         if e0.get("status") == "ok":
             row["model_dissipated_energy_J_m2"] = e0["dissipated_J_m2"]
             row["model_dissipated_by_kind_J_m2"] = e0["dissipated_by_kind_J_m2"]
             row["model_plate_work_J_m2"] = e0["plate_work_J_m2"]
             row["energy_closure_pct"] = e0["closure_pct"]
-            row["energy_from"] = f"{dsk.specimens[0].specimen}'s run, to its end ({e0['stop_reason']})"
+            row["energy_from"] = (f"{dsk.specimens[0].specimen}'s run, to its end ({e0['stop_reason']})" if not a.stack
+                                  else f"{dsk.specimens[0].specimen}'s stack: the mean of its section runs, each to "
+                                       f"its own end ({e0['stop_reason']}), not the stack's energy at one travel")
         row["softening_transfer"] = a.softening_transfer if "softening_ratio" in model.names else None
         row["fracture_energy_by_class_J_m2"] = fracture_energies(jobs[0].params)
         row.update({"lane": lane, "ltoa": ltoa, "role": "calibration" if key == (1, 0) else "prediction",

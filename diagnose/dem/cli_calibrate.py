@@ -238,6 +238,18 @@ def read_dataset(args, curves, out_json, tokens=(), option="--fit", start=None, 
     return ds, sections
 
 
+def _stack_path(ms):
+    """A stack's path in the inputs JSON: its own folder ``DIR/SPECIMEN`` when its section files are that folder's,
+    else their paths joined by '; ' (synthetic sections share one folder with the other specimens')."""
+    import os
+
+    paths = [p for _, p, _ in ms.sections()]
+    dirs = {os.path.dirname(p) for p in paths}
+    if len(dirs) == 1 and os.path.basename(next(iter(dirs))) == ms.specimen:
+        return next(iter(dirs))
+    return "; ".join(paths)
+
+
 def inputs_json(ds, sections):
     """What the output JSON says about the inputs: the rate rule and, with --synth-gradation, the sections (a test
     with its own ``inputs_json``, the virtual DSR: its sweeps, simulated frequencies and specimens)."""
@@ -248,7 +260,9 @@ def inputs_json(ds, sections):
         return t.inputs_json(ds)
 
     out = {"rate_mm_min": rate_rule(ds), "quasi_static": scaling_rule(ds),
-           "specimens": {ms.specimen: {"path": ms.spec_path, "content_hash": ms.spec_hash,
+           # a stack: its folder (the sections' common parent) with the stack's hash; each file's own in 'sections'
+           "specimens": {ms.specimen: {"path": (ms.spec_path if ms.n_sections == 1 else _stack_path(ms)),
+                                       "content_hash": ms.spec_hash,
                                        **({"sections": [{"path": pth, "content_hash": h} for _, pth, h in ms.sections()],
                                            "combined": "stack: the sections' loads under one plate travel "
                                                        "(diagnose.dem.protocol.stack_results)"}

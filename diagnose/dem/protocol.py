@@ -185,6 +185,14 @@ def set_sections(ms, specs, paths, where=""):
         raise InputError(f"specimen {ms.specimen}: its sections differ in diameter ({paths[0]}: {dia[0]:g} mm, "
                          f"{paths[k]}: {dia[k]:g} mm)", path=where or paths[k], field="diameter_mm",
                          fix="stack only sections of one diameter (one lab-to-section similarity per specimen)")
+    thk = [float(getattr(sp, "thickness_mm", math.nan)) for sp in specs]
+    bad = [k for k, t in enumerate(thk) if not (abs(t - thk[0]) <= 1e-6 * max(1.0, abs(thk[0])))]
+    if bad and "thickness_mm" not in (getattr(ms, "test", None) or {}):  # the curves' column sets every section's
+        k = bad[0]
+        raise InputError(f"specimen {ms.specimen}: its sections differ in thickness ({paths[0]}: {thk[0]:g} mm, "
+                         f"{paths[k]}: {thk[k]:g} mm)", path=where or paths[k], field="thickness_mm",
+                         fix="stack sections of one thickness, or give the curves a thickness_mm column (it then sets "
+                             "every section's)")
     ms.specs, ms.spec_paths, ms.spec_hashes = specs, paths, hashes
     ms.spec_hash = "stack-" + hashlib.sha256("|".join(hashes).encode()).hexdigest()[:24]
     return ms
@@ -194,8 +202,12 @@ def set_sections(ms, specs, paths, where=""):
 #: single run's), the upper bound; ``"zero"`` would be the lower bound. With :func:`stack_stop_fraction` every
 #: section has fallen below (the single run's stop fraction / N) of its own peak when it stops, so the stack is below
 #: the single run's stop fraction of its own peak once every section has stopped (the stack's peak is at least the
-#: largest section peak / N): the stack's curve reaches the lowest measured post-peak point before a hold matters
-#: more than that
+#: largest section peak / N). That bounds the stack's end, not its readings: a section that stops early is held
+#: while another still rises, and the peak or a post-peak crossing can then be read on a held load (the review's
+#: toy case: section A peaks at 10 kN at 1 mm and stops at 2.9 kN, B peaks at 12 kN at 3 mm; hold: 7.45 kN at 3 mm,
+#: zero: 7.00 kN at 1 mm). Every stacked result therefore carries the bracket (``stack.held_from_mm``, the zero
+#: fill's peak and displacement at peak, ``stack.hold_minus_zero_max_pct``), and :func:`stack_hold_flags` says
+#: which readings lie where a held load decides them
 STACK_FILL = "hold"
 
 
@@ -220,22 +232,49 @@ def stack_results(results, fill=STACK_FILL):
                 "sections_refused": [k + 1 for k, _ in bad]}
     from dem2d.idealct import parallel_slices
 
-    d, f = parallel_slices([(r["displacement_mm"], r["load_kN"]) for r in results], fill=fill)
-    i = int(np.argmax(f))
+    curves = [(r["displacement_mm"], r["load_kN"]) for r in results]
+    d, f = parallel_slices(curves, fill=fill)
+    other = "zero" if fill == "hold" else "hold"
+    d0, f0 = parallel_slices(curves, fill=other)  # the same grid (the union of the inputs' displacements)
+    i, i0 = int(np.argmax(f)), int(np.argmax(f0))
+    ends = [float(c[0][-1]) for c in curves]
+    early = [e for e in ends if e < float(d[-1]) * (1 - 1e-12)]
     out = {"status": "ok", "displacement_mm": d.tolist(), "load_kN": f.tolist(), "peak_load_kN": float(f[i]),
            "displacement_at_peak_mm": float(d[i]),
            "stop_reason": f"stack of {len(results)} sections (fill {fill}): " + "; ".join(
                str(r.get("stop_reason", "")) for r in results),
            "stack": {"n": len(results), "fill": fill,
+                     # where a section's run ended while another went on: beyond it the stack's load is bracketed
+                     # by the two fills, not known (STACK_FILL)
+                     "held_from_mm": float(min(early)) if early else None,
+                     f"{other}_fill": {"peak_load_kN": float(f0[i0]), "displacement_at_peak_mm": float(d0[i0])},
+                     "hold_minus_zero_max_pct": float(100.0 * np.max(np.abs(f - f0)) / f[i]) if f[i] > 0 else 0.0,
                      "sections": [{k: r.get(k) for k in ("peak_load_kN", "displacement_at_peak_mm", "stop_reason",
-                                                         "steps", "n_disks", "broken_bonds")} for r in results]}}
+                                                         "steps", "n_disks", "broken_bonds", "energy_closure_pct",
+                                                         "scaling", "its_MPa")}
+                                  for r in results]}}
     for k in ("steps", "n_disks", "broken_bonds", "wall_s", "cpu_s"):
         if all(isinstance(r.get(k), (int, float)) for r in results):
             out[k] = sum(r[k] for r in results)
     if all(isinstance(r.get("energy_closure_pct"), (int, float)) for r in results):
-        out["energy_closure_pct"] = float(max(abs(r["energy_closure_pct"]) for r in results))
+        # the worst section's closure, its sign kept (each section's own in stack.sections)
+        out["energy_closure_pct"] = float(max((r["energy_closure_pct"] for r in results), key=abs))
     if "scaling" in results[0]:
-        out["scaling"] = results[0]["scaling"]
+        out["scaling"] = results[0]["scaling"]  # the first section's; every section's own in stack.sections
+    return out
+
+
+def stack_hold_flags(result, last_measured_mm=None):
+    """Which readings of a stacked result lie where a held section load decides them (beyond
+    ``stack.held_from_mm``): ``peak`` (the displacement at peak) and ``last_point`` (the last measured
+    displacement, ``last_measured_mm``, in the result's frame). {} for a single run or a stack with no early end."""
+    st = (result or {}).get("stack") or {}
+    h = st.get("held_from_mm")
+    if h is None:
+        return {}
+    out = {"peak": bool(result["displacement_at_peak_mm"] > h)}
+    if last_measured_mm is not None:
+        out["last_point"] = bool(float(last_measured_mm) > h)
     return out
 
 
@@ -649,7 +688,10 @@ class ITT(VirtualTest):
                 "measured_peak_load_kN": ms.peak_kN, "simulated_peak_load_kN": float(result["peak_load_kN"]),
                 "measured_displacement_at_peak_mm": float(d[i]),
                 "simulated_displacement_at_peak_mm": float(result["displacement_at_peak_mm"]),
-                "stop_reason": result.get("stop_reason", "")}
+                "stop_reason": result.get("stop_reason", ""),
+                # a stack: where its readings rest on a section's held last load (STACK_FILL)
+                **({"stack_hold": {"held_from_mm": result["stack"].get("held_from_mm"),
+                                   **stack_hold_flags(result, float(d[-1]))}} if result.get("stack") else {})}
 
     def errors(self, ds, results):
         """Contract error measures over the specimens: ``peak_load_pct`` = mean |sim − meas| / meas peak × 100,

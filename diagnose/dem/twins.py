@@ -171,7 +171,7 @@ def twin_test(prob, fit, m2, theta_null, scan, kinds, cl_within, n_eff):
             "profile": [{"value": float(v), "rss": float(r)} for v, r in zip(vs, rs)],
             "condition_level": {"kinds": list(kinds), "F": float(Fc), "df": [int(dk), int(dfw)],
                                 "p": float(stats.f.sf(Fc, dk, max(dfw, 1))), "rss_cur": rss_cur, "rss_new": rss_new},
-            "runs": len(TWIN_SIGNS) * len(prob.ds.specimens) * (TWIN_MATCH + 1) * (1 + len(ok))}
+            "runs": len(TWIN_SIGNS) * getattr(prob, "runs_per_point", len(prob.ds.specimens)) * (TWIN_MATCH + 1) * (1 + len(ok))}
 
 
 def as_point(prob, model, theta, desc="twins: best"):

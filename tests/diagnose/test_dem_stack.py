@@ -136,7 +136,7 @@ def test_a_stack_is_parallel_slices_of_its_section_runs(curve_file, secs, start,
 
 def test_stack_results_closed_form_and_refusal():
     """Two triangles out of step: the mean load at each travel; a refused section refuses the specimen, naming it."""
-    from diagnose.dem.protocol import stack_results
+    from diagnose.dem.protocol import stack_hold_flags, stack_results
 
     a = {"status": "ok", "displacement_mm": [0.0, 1.0, 2.0], "load_kN": [0.0, 4.0, 2.0], "stop_reason": "x"}
     b = {"status": "ok", "displacement_mm": [0.0, 2.0, 3.0], "load_kN": [0.0, 6.0, 1.0], "stop_reason": "y"}
@@ -145,6 +145,21 @@ def test_stack_results_closed_form_and_refusal():
     np.testing.assert_allclose(r["load_kN"], [0, (4 + 3) / 2, (2 + 6) / 2, (2 + 1) / 2])  # a's last load (2) held
     assert r["peak_load_kN"] == 4.0 and r["displacement_at_peak_mm"] == 2.0
     assert stack_results([a]) is a
+    assert r["stack"]["held_from_mm"] == 2.0  # a ended at 2 mm while b went on to 3
+    # the review's case: A peaks at 10 kN at 1 mm and stops at 2.9 kN, B peaks at 12 kN at 3 mm. The hold puts the
+    # stack's peak on A's held load (7.45 kN at 3 mm); the zero fill at A's own peak (7.0 kN at 1 mm)
+    A = {"status": "ok", "displacement_mm": [0.0, 1.0, 2.0], "load_kN": [0.0, 10.0, 2.9]}
+    B = {"status": "ok", "displacement_mm": [0.0, 3.0, 4.0], "load_kN": [0.0, 12.0, 4.0]}
+    s = stack_results([A, B])
+    assert s["peak_load_kN"] == pytest.approx(7.45) and s["displacement_at_peak_mm"] == 3.0
+    assert s["stack"]["zero_fill"] == {"peak_load_kN": pytest.approx(7.0), "displacement_at_peak_mm": 1.0}
+    assert s["stack"]["held_from_mm"] == 2.0
+    assert s["stack"]["hold_minus_zero_max_pct"] == pytest.approx(100 * 1.45 / 7.45)
+    assert stack_hold_flags(s, last_measured_mm=1.5) == {"peak": True, "last_point": False}
+    assert stack_hold_flags(s, last_measured_mm=2.5)["last_point"] is True
+    same = stack_results([B, B])  # no early end: nothing held, the two fills agree
+    assert same["stack"]["held_from_mm"] is None and same["stack"]["hold_minus_zero_max_pct"] == 0.0
+    assert stack_hold_flags(same, 3.5) == {} and stack_hold_flags(B, 3.5) == {}
     bad = stack_results([a, {"status": "refused", "reason": "blow-up: overlap 0.5"}])
     assert bad["status"] == "refused" and "section 2 of 2" in bad["reason"] and "overlap" in bad["reason"]
 
@@ -155,13 +170,18 @@ def test_the_cache_reuses_section_runs(curve_file, secs, start, runner):
     p1 = _problem(curve_file, {"a": [secs[0], secs[1]], "b": [secs[1], secs[2]]}, start, runner)
     m = p1.model(["stiffness", "strength"])
     th = np.array([math.log(0.9), math.log(1.1)])
-    n0 = runner.stats["runs"]
+    def asked():  # runs asked for: run now or read from the cache (ASPHALT_DEM_TEST_CACHE may hold them already)
+        return runner.stats["runs"] + runner.stats["cache_hits"]
+
+    n0, a0 = runner.stats["runs"], asked()
     r1 = p1.evaluate(m, [th])[0]
-    assert runner.stats["runs"] - n0 == 4  # two sections per specimen (b's section 1 runs to b's measured travel)
+    assert asked() - a0 == 4  # two sections per specimen (b's section 1 runs to b's measured travel)
     assert r1.ok
+    n1, h1 = runner.stats["runs"], runner.stats["cache_hits"]
     p2 = _problem(curve_file, {"a": [secs[1], secs[0]], "b": [secs[2], secs[1]]}, start, runner)
     r2 = p2.evaluate(m, [th])[0]
-    assert runner.stats["runs"] - n0 == 4  # nothing new
+    assert runner.stats["runs"] == n1 and runner.stats["cache_hits"] - h1 == 4  # nothing new: 4 from the cache
+    assert n1 - n0 <= 4
     for x, y in zip(r1.results, r2.results):
         np.testing.assert_allclose(x["load_kN"], y["load_kN"], rtol=0, atol=1e-12)
         assert x["peak_load_kN"] == pytest.approx(y["peak_load_kN"], abs=1e-12)
@@ -208,6 +228,26 @@ def test_refuses_a_folder_without_sections_and_mixed_diameters(curve_file, secs,
         read_itt_curves(curve_file, d)
     msg = str(e.value)
     assert "differ in diameter" in msg and "diameter_mm" in msg and "s2.npz" in msg
+    # sections of one diameter but two thicknesses, where the curves give no thickness_mm: which one runs?
+    import copy
+
+    thin = copy.copy(secs[2])
+    thin.thickness_mm = 25.0
+    save_specimen(d / "a" / "s2.npz", thin)
+    read_itt_curves(curve_file, d)  # the curves' thickness_mm column sets every section's: no question
+    import csv
+
+    with open(curve_file, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    nothk = tmp_path / "no_thickness.csv"
+    with open(nothk, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=[k for k in rows[0] if k != "thickness_mm"], extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    with pytest.raises(InputError) as e:
+        read_itt_curves(nothk, d)
+    msg = str(e.value)
+    assert "differ in thickness" in msg and "thickness_mm" in msg and "s2.npz" in msg and "25" in msg
     # both forms for one specimen
     save_specimen(d / "a" / "s2.npz", secs[2])
     save_specimen(d / "a.npz", secs[0])
