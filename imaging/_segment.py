@@ -87,6 +87,12 @@ class SegmentParams:
     off_tone_median_mm: float = 0.6  # ... found on the grey level after a median of this width (3 or 5 px; 0: none)
     off_tone_halo_px: float = 5.0  # ... at least half of it farther than this from the stones (a sharpening halo
     #                                is a band along them); 0 off
+    off_tone_regrow_px: float = 2.0  # ... the opening's dilation replaced by a regrowth into the dark pixels, at
+    #                                  most its radius + this many steps (corners come back); 0: the plain opening
+    off_tone_contrast: float = 0.72  # ... a region whose median is above this share of the mortar's just outside
+    #                                  it is a darker patch of the mortar, not a stone (a stone ends in a step); 0 off
+    off_tone_local_edge: object = True  # ... their edges re-decided like the others' (local_edge), on the
+    #                                  grey level (True) or its 3x3 median ('median'); False: kept as found
     off_tone_min_level: float = 0.3  # ... whose median is above this (darker regions are voids), unless the
     #                                  image's voids are dark on the other side (a scan: dark_voids found)
     local_edge: bool = True       # each stone edge pixel re-decided at the half-way level of its *local* ramp:
@@ -509,10 +515,16 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
     r = p.off_tone_open_mm / pixel_mm
     if r >= 0.75:  # the opening as erosion then dilation: most photos have nothing left after the first
         k = _disk(r)
+        cand = low
         low = cv2.erode(low.astype(np.uint8), k)
         if not low.any():
             return np.zeros(mask.shape, bool), 0
-        low = cv2.dilate(low, k).astype(bool)
+        if p.off_tone_regrow_px > 0:
+            # regrown into the dark pixels (not dilated by the disc): a stone's corners and narrow parts,
+            # which the erosion took, come back; the steps bound it (a dark mortar patch beside it)
+            low = _grow_labels(low.astype(np.int32), cand, int(np.ceil(r)) + int(p.off_tone_regrow_px)) > 0
+        else:
+            low = cv2.dilate(low, k).astype(bool)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(low.astype(np.uint8), connectivity=8)
     if n <= 1:
         return np.zeros(mask.shape, bool), 0
@@ -533,6 +545,18 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
         sel = lab > 0
         n_far = np.bincount(lab[sel & (d_st > p.off_tone_halo_px)], minlength=n)
         keep &= n_far >= 0.5 * stats[:, cv2.CC_STAT_AREA]
+    if p.off_tone_contrast > 0 and keep.any():
+        # a stone of another rock ends in a step of tone; a darker patch of the mortar (its tone drifts,
+        # the lighting is not quite flat) fades into the mortar around it: the region's median against
+        # the median of the mortar 2-5 px outside it (regions ringed by stones keep their decision)
+        d_out = cv2.distanceTransform((lab == 0).astype(np.uint8), cv2.DIST_L2, 3)
+        _, near = nearest_label(np.where(keep[lab], lab, 0))
+        ring = mask & ~stone & ~void & (d_out > 1.5) & (d_out <= 5.0) & (lab == 0)
+        ring_med = label_medians(g, np.where(ring, near, 0), n - 1, 0.0, 3.0)
+        n_ring = np.bincount(near[ring], minlength=n)
+        rm = np.nan_to_num(ring_med, nan=0.0)
+        faint = (n_ring >= 10) & (rm > 0) & (np.nan_to_num(med, nan=0.0) > p.off_tone_contrast * rm)
+        keep &= ~faint
     out = keep[lab]
     if out.any():
         # close the pinholes the threshold left (a sparkle, a mineral grain) inside each region
@@ -806,6 +830,15 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
         frozen = cv2.dilate(void.astype(np.uint8), _disk(2)) > 0
         if off is not None and off[1]:
             frozen |= cv2.dilate(off[0].astype(np.uint8), _disk(2)) > 0
+        if off is not None and off[1] and p.off_tone_local_edge:
+            # the off-tone stones' edges at the half-way level of their own local ramp too (darker than
+            # the mortar: the same rule on the negated grey level), the other stones and voids kept
+            offm = off[0] & stone
+            rest = stone & ~offm
+            fz = cv2.dilate((rest | void).astype(np.uint8), _disk(2)) > 0
+            new_off = _local_edges(-(g if p.off_tone_local_edge == "median" else g0), offm,
+                                   mask & ~stone & ~void, mask, p, frozen=fz)
+            stone = rest | new_off
         stone = _local_edges(g0, stone, mask & ~stone & ~void, mask, p, frozen=frozen)
         # an edge pixel dropped may cut a sliver off a stone: pieces below the smallest stone go
         stone = _remove_small(stone, max(3, p.min_stone_mm2 / pixel_mm ** 2), edge_of=mask)
