@@ -82,8 +82,8 @@ class SegmentParams:
     off_tone: bool = True         # stones on the other side of the mortar tone (a black basalt in a photo,
     #                               a white quartzite in a dark-aggregate scan) are found as large compact regions
     off_tone_ratio: float = 0.8   # ... below this fraction of the mortar level (stones-bright scale)
-    off_tone_mm2: float = 3.0     # ... of at least this area after an opening of off_tone_open_mm
-    off_tone_open_mm: float = 0.35
+    off_tone_mm2: float = 2.0     # ... of at least this area after an opening of off_tone_open_mm
+    off_tone_open_mm: float = 0.25
     off_tone_median_mm: float = 0.6  # ... found on the grey level after a median of this width (3 or 5 px; 0: none)
     off_tone_halo_px: float = 5.0  # ... at least half of it farther than this from the stones (a sharpening halo
     #                                is a band along them); 0 off
@@ -93,6 +93,11 @@ class SegmentParams:
     #                                  it is a darker patch of the mortar, not a stone (a stone ends in a step); 0 off
     off_tone_local_edge: object = True  # ... their edges re-decided like the others' (local_edge), on the
     #                                  grey level (True) or its 3x3 median ('median'); False: kept as found
+    sand_bump_mm: float = 0.6     # sand grains stuck to a stone — bumps that an opening of this radius (the largest
+    #                               sand grain's) takes off, at least 2 sand_bump_width_px wide, of their own tone —
+    #                               are mortar (imaging._segment._drop_sand_bumps); 0 off
+    sand_bump_width_px: float = 2.0
+    sand_bump_tone: float = 0.3   # ... their median differs from the stone's by this share of its contrast to the mortar
     off_tone_min_level: float = 0.3  # ... whose median is above this (darker regions are voids), unless the
     #                                  image's voids are dark on the other side (a scan: dark_voids found)
     local_edge: bool = True       # each stone edge pixel re-decided at the half-way level of its *local* ramp:
@@ -493,6 +498,51 @@ def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     return void
 
 
+def _drop_sand_bumps(stone, g, r_px, mask, p, keep=None):
+    """Sand grains stuck to a stone's outline: what an opening of radius ``r_px`` (the largest sand
+    grain's) takes off a stone is its corners (thin wedges: a crushed stone's angles are mostly obtuse)
+    and the grains stuck to it (round bumps). A bump — a piece of that residue that still has pixels
+    after a further erosion by ``sand_bump_width_px``, at most the area of a disc of 1.3 ``r_px``, not
+    at the outline's rim, beside the opened stone — is mortar. Pieces that the opening removes whole (a
+    small or narrow stone) stay."""
+    if r_px < 1.5:
+        return stone
+    su = stone.astype(np.uint8)
+    opened = cv2.morphologyEx(su, cv2.MORPH_OPEN, _disk(r_px)) > 0
+    res = stone & ~opened
+    if keep is not None:
+        res &= ~keep
+    n, lab, st, _ = cv2.connectedComponentsWithStats(res.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return stone
+    ok = st[:, cv2.CC_STAT_AREA] <= 1.3 ** 2 * np.pi * r_px * r_px
+    w = int(p.sand_bump_width_px)
+    if w > 0:
+        thick = np.zeros(n, bool)
+        thick[np.unique(lab[cv2.erode(res.astype(np.uint8), _disk(w)) > 0])] = True
+        ok &= thick
+    beside = np.zeros(n, bool)
+    beside[np.unique(lab[(cv2.dilate(opened.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & res])] = True
+    ok &= beside
+    rim = mask & ~(cv2.erode(mask.astype(np.uint8), _disk(2), borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0)
+    ok[np.unique(lab[rim & res])] = False
+    if p.sand_bump_tone > 0 and ok.any():
+        # a grain of sand has its own tone: the bump's median against the opened stone's beside it
+        nb, blab = cv2.connectedComponents(opened.astype(np.uint8), connectivity=8)
+        b_med = label_medians(g, blab, nb - 1, 0.0, 6.0)
+        r_med = label_medians(g, lab, n - 1, 0.0, 6.0)
+        _, near = nearest_label(blab)
+        # the stone piece beside each bump: its nearest opened piece (at one of its pixels)
+        idx = np.zeros(n, np.int64)
+        rr = np.flatnonzero(res.ravel())
+        idx[lab.ravel()[rr]] = near.ravel()[rr]
+        sm = np.nan_to_num(b_med[idx], nan=1.0)
+        diff = np.abs(np.nan_to_num(r_med, nan=1.0) - sm) / np.maximum(np.abs(sm - 1.0), 0.05)
+        ok &= diff > p.sand_bump_tone
+    ok[0] = False
+    return stone & ~ok[lab]
+
+
 def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
     """Stones on the other side of the mortar tone (stones-bright scale ``g``, mortar 1): a black basalt
     in a photo of light stones, a white quartzite in a scan of dark stones. Regions below
@@ -848,6 +898,8 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
         if inner[1]:
             stone = stone | inner[0]
             void &= ~inner[0]
+    if p.sand_bump_mm > 0:
+        stone = _drop_sand_bumps(stone, g0, p.sand_bump_mm / pixel_mm, mask, p, keep=None if off is None else off[0])
     # a piece smaller than the smallest stone kept, touching another stone, is a fragment of it
     frag_px = max(30, p.min_stone_mm2 / pixel_mm ** 2)
     scores = {}
