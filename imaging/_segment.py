@@ -82,13 +82,13 @@ class SegmentParams:
     off_tone: bool = True         # stones on the other side of the mortar tone (a black basalt in a photo,
     #                               a white quartzite in a dark-aggregate scan) are found as large compact regions
     off_tone_ratio: float = 0.8   # ... below this fraction of the mortar level (stones-bright scale)
-    off_tone_mm2: float = 2.0     # ... of at least this area after an opening of off_tone_open_mm
+    off_tone_mm2: float = 3.0     # ... of at least this area after an opening of off_tone_open_mm
     off_tone_open_mm: float = 0.25
     off_tone_median_mm: float = 0.6  # ... found on the grey level after a median of this width (3 or 5 px; 0: none)
     off_tone_halo_px: float = 5.0  # ... at least half of it farther than this from the stones (a sharpening halo
     #                                is a band along them); 0 off
-    off_tone_regrow_px: float = 2.0  # ... the opening's dilation replaced by a regrowth into the dark pixels, at
-    #                                  most its radius + this many steps (corners come back); 0: the plain opening
+    off_tone_regrow_mm: float = 0.25  # ... the opening's dilation replaced by a regrowth into the dark pixels, at
+    #                                  most its radius + this far (corners come back); 0: the plain opening
     off_tone_contrast: float = 0.72  # ... a region whose median is above this share of the mortar's just outside
     #                                  it is a darker patch of the mortar, not a stone (a stone ends in a step); 0 off
     off_tone_local_edge: object = True  # ... their edges re-decided like the others' (local_edge), on the
@@ -569,10 +569,13 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
         low = cv2.erode(low.astype(np.uint8), k)
         if not low.any():
             return np.zeros(mask.shape, bool), 0
-        if p.off_tone_regrow_px > 0:
+        if p.off_tone_regrow_mm > 0 and r >= 1.5:
             # regrown into the dark pixels (not dilated by the disc): a stone's corners and narrow parts,
-            # which the erosion took, come back; the steps bound it (a dark mortar patch beside it)
-            low = _grow_labels(low.astype(np.int32), cand, int(np.ceil(r)) + int(p.off_tone_regrow_px)) > 0
+            # which the erosion took, come back; the steps bound it (a dark mortar patch beside it). Not
+            # after a 1-px opening (a coarse image): it took little, and the regrowth would leak into the
+            # mortar's noise (measured at 0.25 mm/px: -0.01 aggregate IoU on the photos)
+            steps = int(np.ceil(r)) + int(round(p.off_tone_regrow_mm / pixel_mm))
+            low = _grow_labels(low.astype(np.int32), cand, steps) > 0
         else:
             low = cv2.dilate(low, k).astype(bool)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(low.astype(np.uint8), connectivity=8)
