@@ -20,7 +20,10 @@ Steps (each a function below; sizes in millimetres, converted with the pixel siz
    void/mortar midpoint).
 5. **Clean up** with morphology in mm: an opening of ``open_mm`` removes sand specks from the stone
    mask, holes in stones smaller than ``hole_mm2`` are filled, stone pieces under ``min_stone_mm2``
-   are dropped unless cut by the outline.
+   are dropped unless cut by the outline. Stones darker than the mortar (off-tone) are large compact
+   dark regions that end in a step of tone (:func:`_off_tone_stones`); every stone edge is put at the
+   half-way level of its local ramp (:func:`_local_edges`); sand grains stuck to a stone's outline,
+   of their own tone, go back to the mortar (:func:`_drop_sand_bumps`).
 6. **Split** touching stones (:func:`imaging._grains.split_by_tone`: distance-transform saddles, and a
    colour jump across the contact).
 7. **RAP.** A grain is RAP if at least ``ring_dark_fraction`` of the ring ``ring_mm`` wide just outside
@@ -539,6 +542,19 @@ def _drop_sand_bumps(stone, g, r_px, mask, p, keep=None):
         sm = np.nan_to_num(b_med[idx], nan=1.0)
         diff = np.abs(np.nan_to_num(r_med, nan=1.0) - sm) / np.maximum(np.abs(sm - 1.0), 0.05)
         ok &= diff > p.sand_bump_tone
+        ok[0] = False
+        # the opening leaves the grain's pixels that a disc inside the stone reaches: a bump takes back
+        # the stone pixels beside it (two steps) that are closer to its tone than to the stone's
+        bl = np.where(ok[lab], lab, 0).astype(np.int32)
+        r_med = np.nan_to_num(r_med, nan=1.0)
+        for _ in range(2):
+            grown = _grow_labels(bl, stone & (bl == 0), 1)
+            new = (grown > 0) & (bl == 0)
+            if not new.any():
+                break
+            k, gv = grown[new], g[new]
+            bl[new] = np.where(np.abs(gv - r_med[k]) < np.abs(gv - sm[k]), k, 0)
+        return stone & (bl == 0)
     ok[0] = False
     return stone & ~ok[lab]
 
