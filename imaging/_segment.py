@@ -506,8 +506,11 @@ def _drop_sand_bumps(stone, g, r_px, mask, p, keep=None):
     grain's) takes off a stone is its corners (thin wedges: a crushed stone's angles are mostly obtuse)
     and the grains stuck to it (round bumps). A bump — a piece of that residue that still has pixels
     after a further erosion by ``sand_bump_width_px``, at most the area of a disc of 1.3 ``r_px``, not
-    at the outline's rim, beside the opened stone — is mortar. Pieces that the opening removes whole (a
-    small or narrow stone) stay."""
+    at the outline's rim, beside the opened stone, whose median differs from that of the opened stone's
+    pixels within 4 px of it by more than ``sand_bump_tone`` x that stone's contrast to the mortar (a
+    grain has its own tone; where two stones of different tone touch, the other's body lies within the
+    4 px too) — is mortar, with the stone pixels beside it (two steps) closer to its tone than to the
+    stone's. Pieces that the opening removes whole (a small or narrow stone) stay."""
     if r_px < 1.5:
         return stone
     su = stone.astype(np.uint8)
@@ -531,15 +534,11 @@ def _drop_sand_bumps(stone, g, r_px, mask, p, keep=None):
     ok[np.unique(lab[rim & res])] = False
     if p.sand_bump_tone > 0 and ok.any():
         # a grain of sand has its own tone: the bump's median against the opened stone's beside it
-        nb, blab = cv2.connectedComponents(opened.astype(np.uint8), connectivity=8)
-        b_med = label_medians(g, blab, nb - 1, 0.0, 6.0)
         r_med = label_medians(g, lab, n - 1, 0.0, 6.0)
-        _, near = nearest_label(blab)
-        # the stone piece beside each bump: its nearest opened piece (at one of its pixels)
-        idx = np.zeros(n, np.int64)
-        rr = np.flatnonzero(res.ravel())
-        idx[lab.ravel()[rr]] = near.ravel()[rr]
-        sm = np.nan_to_num(b_med[idx], nan=1.0)
+        # the stone beside each bump: the opened stone's pixels within 4 px of it (where two stones of
+        # different tone touch, the other stone's body lies there too, and its tip is no bump)
+        near_b = _grow_labels(np.where(ok[lab], lab, 0), opened, 4)
+        sm = np.nan_to_num(label_medians(g, np.where(opened, near_b, 0), n - 1, 0.0, 6.0), nan=1.0)
         diff = np.abs(np.nan_to_num(r_med, nan=1.0) - sm) / np.maximum(np.abs(sm - 1.0), 0.05)
         ok &= diff > p.sand_bump_tone
         ok[0] = False
