@@ -86,7 +86,7 @@ class SegmentParams:
     #                               a white quartzite in a dark-aggregate scan) are found as large compact regions
     off_tone_ratio: float = 0.8   # ... below this fraction of the mortar level (stones-bright scale)
     off_tone_mm2: float = 3.0     # ... of at least this area after an opening of off_tone_open_mm
-    off_tone_open_mm: float = 0.25
+    off_tone_open_mm: float = 0.35
     off_tone_median_mm: float = 0.6  # ... found on the grey level after a median of this width (3 or 5 px; 0: none)
     off_tone_halo_px: float = 5.0  # ... at least half of it farther than this from the stones (a sharpening halo
     #                                is a band along them); 0 off
