@@ -78,7 +78,7 @@ def test_sand_grain_of_its_own_tone_stuck_to_a_stone_is_mortar():
 
 def test_realistic_photo_on_cloth_full_resolution_floor():
     # the realistic colour photo on black cloth (tests/imaging/realistic.py, 0.125 mm/px, seed 3):
-    # main 66096e7 0.890 aggregate IoU inside the true disc; this branch 0.907 (the darker mortar
+    # main 66096e7 0.890 aggregate IoU inside the true disc; this branch 0.911 (the darker mortar
     # patches no longer off-tone stones, the black stones' corners regrown, sand bumps off)
     from imaging.validate import iou
     from realistic import realistic_core
