@@ -1,7 +1,8 @@
 """Issue #13 on realistic photos, the errors left after the local edges (branch photo): stones darker
 than the mortar told from darker patches of the mortar, sand grains stuck to a stone's outline. Planted
 truth drawn here (a stone with a step edge beside a smooth dark dip of the mortar; a square stone
-with a round grain of another tone stuck to its side), and one realistic photo at full resolution."""
+with a round grain of another tone stuck to its side; a black triangle's corners), and one realistic
+photo at full resolution."""
 import cv2
 import numpy as np
 
@@ -79,7 +80,8 @@ def test_sand_grain_of_its_own_tone_stuck_to_a_stone_is_mortar():
 def test_realistic_photo_on_cloth_full_resolution_floor():
     # the realistic colour photo on black cloth (tests/imaging/realistic.py, 0.125 mm/px, seed 3):
     # main 66096e7 0.890 aggregate IoU inside the true disc; this branch 0.911 (the darker mortar
-    # patches no longer off-tone stones, the black stones' corners regrown, sand bumps off)
+    # patches no longer off-tone stones, the black stones' corners regrown and their edges placed
+    # locally, sand bumps off; each alone is not enough for 0.90 on this image)
     from imaging.validate import iou
     from realistic import realistic_core
 
@@ -88,3 +90,25 @@ def test_realistic_photo_on_cloth_full_resolution_floor():
     inside = c.labels > 0
     assert iou(np.isin(res.labels, (2, 3)) & inside, c.labels == 2) >= 0.90
     assert np.count_nonzero(res.labels[inside] == 3) == 0  # no RAP invented
+
+
+def test_black_stone_keeps_its_corners():
+    # a black stone (0.5 of the mortar) shaped as a triangle with three ~60 deg corners: the 0.35 mm
+    # opening that keeps films and void rims out takes its corners off; regrown into the dark pixels
+    # (off_tone_regrow_mm) they come back. Measured: 10 stone pixels missed against 28 with the plain
+    # opening (off_tone_regrow_mm=0)
+    rng = np.random.default_rng(0)
+    tri = np.array([[30, 120], [130, 120], [80, 40]], np.float32)
+    m = np.zeros((160, 160), np.uint8)
+    cv2.fillPoly(m, [np.round(tri * 16).astype(np.int32)], 1, shift=4)
+    g = cv2.GaussianBlur(np.where(m > 0, 0.5, 1.0).astype(np.float32), (0, 0), 1.0)
+    g = g + rng.normal(0, 0.02, g.shape).astype(np.float32)
+    mask, none, truth = np.ones(g.shape, bool), np.zeros(g.shape, bool), m > 0
+    missed = {}
+    for rg in (0.25, 0.0):
+        found, n = _off_tone_stones(g, mask, none, none, PX, SegmentParams(off_tone_regrow_mm=rg))
+        assert n == 1
+        missed[rg] = int(np.count_nonzero(truth & ~found))
+        assert np.count_nonzero(found & ~truth) <= 0.03 * truth.sum()  # it does not leak
+    assert missed[0.0] >= 20                      # the precondition: the opening cuts the corners
+    assert missed[0.25] <= 0.5 * missed[0.0], missed
