@@ -20,7 +20,10 @@ Steps (each a function below; sizes in millimetres, converted with the pixel siz
    void/mortar midpoint).
 5. **Clean up** with morphology in mm: an opening of ``open_mm`` removes sand specks from the stone
    mask, holes in stones smaller than ``hole_mm2`` are filled, stone pieces under ``min_stone_mm2``
-   are dropped unless cut by the outline.
+   are dropped unless cut by the outline. Stones darker than the mortar (off-tone) are large compact
+   dark regions that end in a step of tone (:func:`_off_tone_stones`); every stone edge is put at the
+   half-way level of its local ramp (:func:`_local_edges`); sand grains stuck to a stone's outline,
+   of their own tone, go back to the mortar (:func:`_drop_sand_bumps`).
 6. **Split** touching stones (:func:`imaging._grains.split_by_tone`: distance-transform saddles, and a
    colour jump across the contact).
 7. **RAP.** A grain is RAP if at least ``ring_dark_fraction`` of the ring ``ring_mm`` wide just outside
@@ -87,6 +90,17 @@ class SegmentParams:
     off_tone_median_mm: float = 0.6  # ... found on the grey level after a median of this width (3 or 5 px; 0: none)
     off_tone_halo_px: float = 5.0  # ... at least half of it farther than this from the stones (a sharpening halo
     #                                is a band along them); 0 off
+    off_tone_regrow_mm: float = 0.25  # ... the opening's dilation replaced by a regrowth into the dark pixels, at
+    #                                  most its radius + this far (corners come back); 0: the plain opening
+    off_tone_contrast: float = 0.72  # ... a region whose median is above this share of the mortar's just outside
+    #                                  it is a darker patch of the mortar, not a stone (a stone ends in a step); 0 off
+    off_tone_local_edge: object = True  # ... their edges re-decided like the others' (local_edge), on the
+    #                                  grey level (True) or its 3x3 median ('median'); False: kept as found
+    sand_bump_mm: float = 0.6     # sand grains stuck to a stone — bumps that an opening of this radius (the largest
+    #                               sand grain's) takes off, at least 2 sand_bump_width_px wide, of their own tone —
+    #                               are mortar (imaging._segment._drop_sand_bumps); 0 off
+    sand_bump_width_px: float = 2.0
+    sand_bump_tone: float = 0.3   # ... their median differs from the stone's by this share of its contrast to the mortar
     off_tone_min_level: float = 0.3  # ... whose median is above this (darker regions are voids), unless the
     #                                  image's voids are dark on the other side (a scan: dark_voids found)
     local_edge: bool = True       # each stone edge pixel re-decided at the half-way level of its *local* ramp:
@@ -487,6 +501,63 @@ def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     return void
 
 
+def _drop_sand_bumps(stone, g, r_px, mask, p, keep=None):
+    """Sand grains stuck to a stone's outline: what an opening of radius ``r_px`` (the largest sand
+    grain's) takes off a stone is its corners (thin wedges: a crushed stone's angles are mostly obtuse)
+    and the grains stuck to it (round bumps). A bump — a piece of that residue that still has pixels
+    after a further erosion by ``sand_bump_width_px``, at most the area of a disc of 1.3 ``r_px``, not
+    at the outline's rim, beside the opened stone, whose median differs from that of the opened stone's
+    pixels within 4 px of it by more than ``sand_bump_tone`` x that stone's contrast to the mortar (a
+    grain has its own tone; where two stones of different tone touch, the other's body lies within the
+    4 px too) — is mortar, with the stone pixels beside it (two steps) closer to its tone than to the
+    stone's. Pieces that the opening removes whole (a small or narrow stone) stay."""
+    if r_px < 1.5:
+        return stone
+    su = stone.astype(np.uint8)
+    opened = cv2.morphologyEx(su, cv2.MORPH_OPEN, _disk(r_px)) > 0
+    res = stone & ~opened
+    if keep is not None:
+        res &= ~keep
+    n, lab, st, _ = cv2.connectedComponentsWithStats(res.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return stone
+    ok = st[:, cv2.CC_STAT_AREA] <= 1.3 ** 2 * np.pi * r_px * r_px
+    w = int(p.sand_bump_width_px)
+    if w > 0:
+        thick = np.zeros(n, bool)
+        thick[np.unique(lab[cv2.erode(res.astype(np.uint8), _disk(w)) > 0])] = True
+        ok &= thick
+    beside = np.zeros(n, bool)
+    beside[np.unique(lab[(cv2.dilate(opened.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & res])] = True
+    ok &= beside
+    rim = mask & ~(cv2.erode(mask.astype(np.uint8), _disk(2), borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0)
+    ok[np.unique(lab[rim & res])] = False
+    if p.sand_bump_tone > 0 and ok.any():
+        # a grain of sand has its own tone: the bump's median against the opened stone's beside it
+        r_med = label_medians(g, lab, n - 1, 0.0, 6.0)
+        # the stone beside each bump: the opened stone's pixels within 4 px of it (where two stones of
+        # different tone touch, the other stone's body lies there too, and its tip is no bump)
+        near_b = _grow_labels(np.where(ok[lab], lab, 0), opened, 4)
+        sm = np.nan_to_num(label_medians(g, np.where(opened, near_b, 0), n - 1, 0.0, 6.0), nan=1.0)
+        diff = np.abs(np.nan_to_num(r_med, nan=1.0) - sm) / np.maximum(np.abs(sm - 1.0), 0.05)
+        ok &= diff > p.sand_bump_tone
+        ok[0] = False
+        # the opening leaves the grain's pixels that a disc inside the stone reaches: a bump takes back
+        # the stone pixels beside it (two steps) that are closer to its tone than to the stone's
+        bl = np.where(ok[lab], lab, 0).astype(np.int32)
+        r_med = np.nan_to_num(r_med, nan=1.0)
+        for _ in range(2):
+            grown = _grow_labels(bl, stone & (bl == 0), 1)
+            new = (grown > 0) & (bl == 0)
+            if not new.any():
+                break
+            k, gv = grown[new], g[new]
+            bl[new] = np.where(np.abs(gv - r_med[k]) < np.abs(gv - sm[k]), k, 0)
+        return stone & (bl == 0)
+    ok[0] = False
+    return stone & ~ok[lab]
+
+
 def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
     """Stones on the other side of the mortar tone (stones-bright scale ``g``, mortar 1): a black basalt
     in a photo of light stones, a white quartzite in a scan of dark stones. Regions below
@@ -509,10 +580,19 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
     r = p.off_tone_open_mm / pixel_mm
     if r >= 0.75:  # the opening as erosion then dilation: most photos have nothing left after the first
         k = _disk(r)
+        cand = low
         low = cv2.erode(low.astype(np.uint8), k)
         if not low.any():
             return np.zeros(mask.shape, bool), 0
-        low = cv2.dilate(low, k).astype(bool)
+        if p.off_tone_regrow_mm > 0 and r >= 1.5:
+            # regrown into the dark pixels (not dilated by the disc): a stone's corners and narrow parts,
+            # which the erosion took, come back; the steps bound it (a dark mortar patch beside it). Not
+            # after a 1-px opening (a coarse image): it took little, and the regrowth would leak into the
+            # mortar's noise (measured at 0.25 mm/px: -0.01 aggregate IoU on the photos)
+            steps = int(np.ceil(r)) + int(round(p.off_tone_regrow_mm / pixel_mm))
+            low = _grow_labels(low.astype(np.int32), cand, steps) > 0
+        else:
+            low = cv2.dilate(low, k).astype(bool)
     n, lab, stats, _ = cv2.connectedComponentsWithStats(low.astype(np.uint8), connectivity=8)
     if n <= 1:
         return np.zeros(mask.shape, bool), 0
@@ -533,6 +613,18 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
         sel = lab > 0
         n_far = np.bincount(lab[sel & (d_st > p.off_tone_halo_px)], minlength=n)
         keep &= n_far >= 0.5 * stats[:, cv2.CC_STAT_AREA]
+    if p.off_tone_contrast > 0 and keep.any():
+        # a stone of another rock ends in a step of tone; a darker patch of the mortar (its tone drifts,
+        # the lighting is not quite flat) fades into the mortar around it: the region's median against
+        # the median of the mortar 2-5 px outside it (regions ringed by stones keep their decision)
+        d_out = cv2.distanceTransform((lab == 0).astype(np.uint8), cv2.DIST_L2, 3)
+        _, near = nearest_label(np.where(keep[lab], lab, 0))
+        ring = mask & ~stone & ~void & (d_out > 1.5) & (d_out <= 5.0) & (lab == 0)
+        ring_med = label_medians(g, np.where(ring, near, 0), n - 1, 0.0, 3.0)
+        n_ring = np.bincount(near[ring], minlength=n)
+        rm = np.nan_to_num(ring_med, nan=0.0)
+        faint = (n_ring >= 10) & (rm > 0) & (np.nan_to_num(med, nan=0.0) > p.off_tone_contrast * rm)
+        keep &= ~faint
     out = keep[lab]
     if out.any():
         # close the pinholes the threshold left (a sparkle, a mineral grain) inside each region
@@ -806,6 +898,15 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
         frozen = cv2.dilate(void.astype(np.uint8), _disk(2)) > 0
         if off is not None and off[1]:
             frozen |= cv2.dilate(off[0].astype(np.uint8), _disk(2)) > 0
+        if off is not None and off[1] and p.off_tone_local_edge:
+            # the off-tone stones' edges at the half-way level of their own local ramp too (darker than
+            # the mortar: the same rule on the negated grey level), the other stones and voids kept
+            offm = off[0] & stone
+            rest = stone & ~offm
+            fz = cv2.dilate((rest | void).astype(np.uint8), _disk(2)) > 0
+            new_off = _local_edges(-(g if p.off_tone_local_edge == "median" else g0), offm,
+                                   mask & ~stone & ~void, mask, p, frozen=fz)
+            stone = rest | new_off
         stone = _local_edges(g0, stone, mask & ~stone & ~void, mask, p, frozen=frozen)
         # an edge pixel dropped may cut a sliver off a stone: pieces below the smallest stone go
         stone = _remove_small(stone, max(3, p.min_stone_mm2 / pixel_mm ** 2), edge_of=mask)
@@ -815,6 +916,8 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
         if inner[1]:
             stone = stone | inner[0]
             void &= ~inner[0]
+    if p.sand_bump_mm > 0:
+        stone = _drop_sand_bumps(stone, g0, p.sand_bump_mm / pixel_mm, mask, p, keep=None if off is None else off[0])
     # a piece smaller than the smallest stone kept, touching another stone, is a fragment of it
     frag_px = max(30, p.min_stone_mm2 / pixel_mm ** 2)
     scores = {}
