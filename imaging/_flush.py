@@ -167,9 +167,14 @@ def _best_chord(own, ker, rows, cols, r0, c0, dw, *, part_solidity, part_min_px,
             if dw is not None and part_ratio > 0 and \
                     min(pk[t] / max(float(dw[parts[t]].max()), 1e-9) for t in (0, 1)) < part_ratio:
                 continue
-            sol = min(_solidity(parts[0]), _solidity(parts[1]))
-            if sol >= part_solidity and (best is None or sol > best[0]):
-                best = (sol, lab, big)
+            s0, s1 = _solidity(parts[0]), _solidity(parts[1])
+            sol = min(s0, s1)
+            # rank by the more convex part first: a cut that frees one whole stone (a flush contact) beats a
+            # diagonal through the middle stone of three, whose two L-shaped parts are each more convex than a
+            # two-stone remainder (review: three flush rectangles, the middle one taller, were halved that way)
+            key = (max(s0, s1), sol)
+            if sol >= part_solidity and (best is None or key > best[3]):
+                best = (sol, lab, big, key)
     return best
 
 
@@ -189,8 +194,8 @@ def chord_split(g, m, rho, *, part_solidity=PART_SOLIDITY, part_min_px=PART_MIN_
     ``part_solidity``, at least ``part_min_px`` pixels each, and more convex than the piece), each part
     at least ``min_part_peak`` px of inscribed radius and (with ``dist``, the whole mask's distance
     transform) at least ``part_ratio`` × the whole mask's distance-transform maximum inside it. Up to
-    ``rounds`` cuts per piece (a piece of three stones needs two). The cut's pixels go to the nearer
-    part. Returns (labels 1..m2, m2, number of cuts)."""
+    ``rounds`` rounds (each round may cut both parts of the last: at most 2^rounds − 1 cuts per piece). The
+    cut's pixels go to the nearer part. Returns (labels 1..m2, m2, number of cuts)."""
     ker, k = _disk(rho)
     rows, cols = g.shape
     out = g.copy()

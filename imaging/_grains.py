@@ -218,6 +218,11 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
         area_rule = coverage >= AREA_RULE_COVERAGE
     if dominant_spread == "auto":
         dominant_spread = coverage < DOMINANT_SPREAD_COVERAGE
+    if flush is True:  # as size_prior=True: on, in the default order
+        flush = "split_merge"
+    if flush not in ("auto", False, None, "split", "merge", "split_merge", "merge_split"):
+        raise ValueError(f"separate_grains: flush must be 'auto', False, True, 'split', 'merge', 'split_merge' or "
+                         f"'merge_split', not {flush!r}")
     if flush == "auto":
         from ._flush import FLUSH_COVERAGE
 
@@ -230,7 +235,8 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
                   "typical_grain_px": {}, "area_rule": bool(area_rule and size_prior and method == "concavity"),
                   "n_split_by_area": 0, "area_split_ratio": {}, "n_singles": {}}
     clean_info = {"n_holes_filled": 0, "n_specks": 0, "half_width_px": {}}
-    flush_info = {"used": bool(flush and method == "concavity"), "mode": flush or "off", "n_chord_cuts": 0,
+    flush_used = bool(flush and method == "concavity")
+    flush_info = {"used": flush_used, "mode": flush if flush_used else "off", "n_chord_cuts": 0,
                   "n_convex_merges": 0}
     nxt = 0
     for ph in (2, 3):

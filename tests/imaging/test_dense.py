@@ -338,6 +338,26 @@ def test_chord_split_cuts_two_flush_stones_along_their_contact():
         assert np.argmax(own) != np.argmax(np.bincount(g[truth == 3 - k], minlength=3)[1:])
 
 
+def test_chord_split_frees_a_whole_stone_before_a_diagonal_through_the_middle_one():
+    # three rectangles flush in a row, the middle one taller (the review's case): a diagonal through the middle
+    # stone leaves two L-shaped parts, each more convex than a two-stone remainder, so ranking the cuts by the
+    # less convex part halves the middle stone; the cut that frees a whole stone must win, then the next
+    from imaging._grains import separate_grains
+
+    truth = _rect_labels((200, 300), [(60, 100, 20, 70), (50, 110, 70, 130), (60, 100, 130, 180)])
+    lab = np.where(truth > 0, 2, 1).astype(np.uint8)
+    g, _, sc = separate_grains(lab, 0.1, method="concavity", flush="split_merge", return_scores=True,
+                               size_prior=False)
+    assert int(g.max()) == 3 and sc["flush"]["n_chord_cuts"] == 2
+    for k in (1, 2, 3):  # each stone is (nearly) one piece of its own
+        own = np.bincount(g[truth == k], minlength=4)[1:]
+        assert own.max() >= 0.97 * (truth == k).sum(), (k, own)
+    with pytest.raises(ValueError, match="flush"):
+        separate_grains(lab, 0.1, flush="bogus")
+    g1, _, s1 = separate_grains(lab, 0.1, method="concavity", flush=True, return_scores=True, size_prior=False)
+    assert s1["flush"]["mode"] == "split_merge" and int(g1.max()) == 3  # True is on, as size_prior=True
+
+
 def test_chord_split_leaves_a_convex_stone_and_a_sliver():
     # a single convex stone has no notch of its own: nothing to cut; a sliver (narrower than
     # CHORD_PART_PEAK median peaks) flush on a stone is not a stone of its own either

@@ -31,7 +31,8 @@ def _dip_and_black_stone(seed=0, size=240):
 
 def test_a_darker_patch_of_the_mortar_is_no_off_tone_stone():
     # the mortar's tone drifts (a dip to 0.68 of its level, as dark as a black basalt's lighter
-    # pixels): the stone ends in a step, the patch fades into the mortar. Before (no contrast test,
+    # pixels; its median about 0.75 of the mortar ring around it, the stone's 0.55: the test compares
+    # those medians with off_tone_contrast 0.72, it does not look for the step). Before (no contrast test,
     # off_tone_contrast=0): the patch was a stone too (measured: 2-4 % of the union of the realistic
     # photos' aggregate came from such patches)
     g, truth = _dip_and_black_stone()
