@@ -362,8 +362,11 @@ def scaling_rule(ds):
                     "than the lab, every viscosity / time_scale (Deborah numbers kept); each run's factors in its "
                     "result's scaling; bench/itt_scaling.py shows peak load, displacement at peak and pre-peak load "
                     "insensitive to it",
-            "steps_per_1pct_diameter_travel": {ms.specimen: steps_to_reference(ms.spec) for ms in ds.specimens
-                                               if ms.spec is not None}}
+            # a stack: one value per section (each section has its own disks across, so its own steps)
+            "steps_per_1pct_diameter_travel": {
+                ms.specimen: (steps_to_reference(ms.spec) if getattr(ms, "n_sections", 1) == 1
+                              else [steps_to_reference(sp) for sp, _, _ in ms.sections()])
+                for ms in ds.specimens if ms.spec is not None}}
 
 
 def _attach_specimens(ds, specimens_dir, specimens):

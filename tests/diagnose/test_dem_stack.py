@@ -132,6 +132,13 @@ def test_a_stack_is_parallel_slices_of_its_section_runs(curve_file, secs, start,
     # the residuals are the ITT's on the combined curve
     own = pr.test.residuals(ms, got, pr.scales)
     np.testing.assert_array_equal(pt.r[:own.size], own)
+    # the inputs JSON's quasi-static rule names each section's own steps, as each section's run used them
+    from diagnose.dem.protocol import scaling_rule, steps_to_reference
+
+    per = scaling_rule(pr.ds)["steps_per_1pct_diameter_travel"]
+    assert per["a"] == [steps_to_reference(secs[0]), steps_to_reference(secs[1])]
+    assert per["b"] == steps_to_reference(secs[1])
+    assert [j.settings["itt_options"]["steps_to_reference"] for j in jobs[:2]] == per["a"]
 
 
 def test_stack_results_closed_form_and_refusal():
