@@ -16,26 +16,9 @@ import pytest
 from asphalt_dem import cli
 from asphalt_dem.errors import InputError
 
-from _dem_sets import _check_recovery
+from _dem_sets import _check_recovery, runner, start  # noqa: F401  (fixtures: this module's own cluster and cache)
 
 PLANT = {"stiffness": math.log(0.6), "strength": math.log(1.4)}
-
-
-@pytest.fixture(scope="module")
-def runner(tmp_path_factory):
-    from diagnose.dem import Runner
-
-    r = Runner(cache=os.environ.get("ASPHALT_DEM_TEST_CACHE") or tmp_path_factory.mktemp("stack-cache"), n_workers=2,
-               progress=False)
-    yield r
-    r.close()
-
-
-@pytest.fixture(scope="module")
-def start():
-    from dem2d.params import load_params
-
-    return load_params()
 
 
 @pytest.fixture(scope="module")
