@@ -117,17 +117,9 @@ class Problem:
         """Section run results in :meth:`jobs` order → one result per measured specimen (a stack's sections
         combined by :func:`~diagnose.dem.protocol.stack_results`: parallel slices, peak and displacement at peak
         from the combined curve, refused if any section was)."""
-        from .protocol import stack_results
+        from .protocol import combine_sections
 
-        results = list(results)
-        out, a = [], 0
-        for sts in self.section_settings:
-            n = len(sts)
-            out.append(results[a] if n == 1 else stack_results(results[a:a + n]))
-            a += n
-        if a != len(results):
-            raise ValueError(f"combine: {len(results)} results for {a} section runs")
-        return out
+        return combine_sections(results, [len(sts) for sts in self.section_settings])
 
     def points(self, pairs, desc="DEM runs"):
         """[Point] for each (model, θ) in ``pairs``, every run in one batch (not archived: :meth:`evaluate`)."""

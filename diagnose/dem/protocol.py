@@ -264,6 +264,19 @@ def stack_results(results, fill=STACK_FILL):
     return out
 
 
+def combine_sections(results, counts):
+    """Section run results, specimen after specimen (``counts``: each specimen's number of sections) → one result
+    per specimen (:func:`stack_results`; a single section's own result). Refuses a count that does not add up."""
+    results = list(results)
+    out, a = [], 0
+    for n in counts:
+        out.append(stack_results(results[a:a + n]))
+        a += n
+    if a != len(results):
+        raise ValueError(f"combine_sections: {len(results)} results for {a} section runs")
+    return out
+
+
 def stack_hold_flags(result, last_measured_mm=None):
     """Which readings of a stacked result lie where a held section load decides them (beyond
     ``stack.held_from_mm``): ``peak`` (the displacement at peak) and ``last_point`` (the last measured
@@ -378,7 +391,6 @@ def _attach_specimens(ds, specimens_dir, specimens):
             stack = list(given) if isinstance(given, (list, tuple)) else [given]
             set_sections(ms, stack, [f"<{ms.specimen}>"] if len(stack) == 1 else
                          [f"<{ms.specimen}:{k + 1}>" for k in range(len(stack))])
-            continue
         elif specimens_dir is not None:
             p = Path(specimens_dir) / f"{ms.specimen}.npz"
             folder = Path(specimens_dir) / ms.specimen
@@ -402,13 +414,11 @@ def _attach_specimens(ds, specimens_dir, specimens):
                                  fix=f"write {p} with 'asphalt-dem specimen' (named by the specimen id), or a "
                                      f"folder {folder}/ of section .npz files (a stack), or point --specimens "
                                      "at the folder that holds it")
-            ms.spec = load_specimen(p)
-            ms.spec_path = str(p)
+            set_sections(ms, [load_specimen(p)], [p])
         else:
             raise InputError(f"specimen {ms.specimen} has no DEM specimen", path=ms.source, field="--specimens",
                              fix="give --specimens DIR with DIR/SPECIMEN.npz (or DIR/SPECIMEN/*.npz, a stack of "
                                  "sections) for every measured specimen")
-        ms.spec_hash = specimen_hash(ms.spec)
 
 
 def steps_to_reference(spec):

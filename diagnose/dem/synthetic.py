@@ -57,7 +57,7 @@ def make_itt_set(items, start_params, runner, *, tokens=(), values=None, scatter
     ``{"stiffness": ln 0.5, …}``, fitted units); ``truth`` holds the planted values and each specimen's ε.
     """
     from .fitting import Model, bond_info
-    from .protocol import set_sections, stack_results, stack_stop_fraction
+    from .protocol import combine_sections, set_sections, stack_stop_fraction
 
     values = dict(values or {})
     conds = sorted({c for _, _, cd in items for c in cd})
@@ -85,11 +85,7 @@ def make_itt_set(items, start_params, runner, *, tokens=(), values=None, scatter
                 cond = {**cond, "_bond": bond_info(ms, start_params, st, section=k)}
             p = model.resolved(start_params, theta, cond) if model else start_params
             jobs.append(Job(spec, h, p, st))
-    flat = runner.run(jobs, desc="planted curves")
-    res, a = [], 0
-    for n in counts:
-        res.append(stack_results(flat[a:a + n]))
-        a += n
+    res = combine_sections(runner.run(jobs, desc="planted curves"), counts)
     rng = np.random.default_rng(seed)
     rows, eps = [], {}
     for ms, r in zip(ds.specimens, res):
