@@ -20,6 +20,8 @@ import cv2
 import numpy as np
 from scipy import ndimage as ndi
 
+from ._grains import disk_kernel
+
 #: separate_grains(flush='auto') runs both steps where the stones cover less than this share of the
 #: specimen (and more than 70 %, where the concavity rule runs): below the size prior
 #: (imaging._dense.PRIOR_COVERAGE), where the watershed's pieces are the count. Where the size prior
@@ -66,12 +68,6 @@ MERGE_UNION_NOTCH = 0.64
 #: the polygons against 1 / 3 true contacts; ellipses 27 / 23 against 8 / 18; make_mosaic 8 / 6
 #: against 0 / 2. Looser (0.66, 0.90) merges more contacts than pieces on the ellipses at 85 %
 MERGE_SOLIDITY = 0.94
-
-
-def _disk(rho):
-    k = max(1, int(round(rho)))
-    ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1)).astype(np.float32)
-    return ker / ker.sum(), k
 
 
 def _solidity(own):
@@ -196,7 +192,7 @@ def chord_split(g, m, rho, *, part_solidity=PART_SOLIDITY, part_min_px=PART_MIN_
     transform) at least ``part_ratio`` × the whole mask's distance-transform maximum inside it. Up to
     ``rounds`` rounds (each round may cut both parts of the last: at most 2^rounds − 1 cuts per piece). The
     cut's pixels go to the nearer part. Returns (labels 1..m2, m2, number of cuts)."""
-    ker, k = _disk(rho)
+    ker, k = disk_kernel(rho)
     rows, cols = g.shape
     out = g.copy()
     nxt = m
@@ -238,7 +234,7 @@ def convex_merge_pairs(g, m, mask, dist, rho, *, saddle=MERGE_SADDLE, union_notc
     Returns (labels 1..m2, m2, number of merges)."""
     from ._grains import _hull_of, _pairs, _union_labels, piece_hulls
 
-    ker, k = _disk(rho)
+    ker, k = disk_kernel(rho)
     rows, cols = g.shape
     bg = (cv2.dilate((np.asarray(mask) == 0).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0).ravel()
     flat = dist.ravel()

@@ -690,11 +690,17 @@ def convex_merge(g, n, dist, *, solidity=SOLIDITY_MERGE, allowed=None):
 
 
 
-def concavity_field(mask, rho):
-    """Share of mask pixels within a disk of radius ``rho`` px around every pixel."""
+def disk_kernel(rho):
+    """(kernel, k): the disk of radius ``rho`` px (k = its rounded radius, at least 1) as float32 weights that sum
+    to 1: its filter gives the share of a mask's pixels in the disk around every pixel."""
     k = max(1, int(round(rho)))
     ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1)).astype(np.float32)
-    ker /= ker.sum()
+    return ker / ker.sum(), k
+
+
+def concavity_field(mask, rho):
+    """Share of mask pixels within a disk of radius ``rho`` px around every pixel."""
+    ker, _ = disk_kernel(rho)
     return cv2.filter2D(np.asarray(mask, np.float32), -1, ker, borderType=cv2.BORDER_REPLICATE)
 
 
@@ -893,9 +899,7 @@ def under_seg_scores(g, m, mask, rho):
     out = np.zeros(m + 1)
     if m == 0:
         return out
-    k = max(1, int(round(rho)))
-    ker = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1)).astype(np.float32)
-    ker /= ker.sum()
+    ker, k = disk_kernel(rho)
     rows, cols = g.shape
     objs = ndi.find_objects(g, max_label=m)
     small = np.ones((3, 3), np.uint8)
