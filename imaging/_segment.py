@@ -21,7 +21,7 @@ Steps (each a function below; sizes in millimetres, converted with the pixel siz
 5. **Clean up** with morphology in mm: an opening of ``open_mm`` removes sand specks from the stone
    mask, holes in stones smaller than ``hole_mm2`` are filled, stone pieces under ``min_stone_mm2``
    are dropped unless cut by the outline. Stones darker than the mortar (off-tone) are large compact
-   dark regions that end in a step of tone (:func:`_off_tone_stones`); every stone edge is put at the
+   dark regions clearly darker than the mortar just around them (:func:`_off_tone_stones`); every stone edge is put at the
    half-way level of its local ramp (:func:`_local_edges`); sand grains stuck to a stone's outline,
    of their own tone, go back to the mortar (:func:`_drop_sand_bumps`).
 6. **Split** touching stones (:func:`imaging._grains.split_by_tone`: distance-transform saddles, and a
@@ -93,7 +93,8 @@ class SegmentParams:
     off_tone_regrow_mm: float = 0.25  # ... the opening's dilation replaced by a regrowth into the dark pixels, at
     #                                  most its radius + this far (corners come back); 0: the plain opening
     off_tone_contrast: float = 0.72  # ... a region whose median is above this share of the mortar's just outside
-    #                                  it is a darker patch of the mortar, not a stone (a stone ends in a step); 0 off
+    #                                  it is a darker patch of the mortar, not a stone (medians compared, no step
+    #                                  test: an isolated black stone at 0.74-0.77 of the mortar is lost too); 0 off
     off_tone_local_edge: object = True  # ... their edges re-decided like the others' (local_edge), on the
     #                                  grey level (True) or its 3x3 median ('median'); False: kept as found
     sand_bump_mm: float = 0.6     # sand grains stuck to a stone — bumps that an opening of this radius (the largest
@@ -614,9 +615,10 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
         n_far = np.bincount(lab[sel & (d_st > p.off_tone_halo_px)], minlength=n)
         keep &= n_far >= 0.5 * stats[:, cv2.CC_STAT_AREA]
     if p.off_tone_contrast > 0 and keep.any():
-        # a stone of another rock ends in a step of tone; a darker patch of the mortar (its tone drifts,
-        # the lighting is not quite flat) fades into the mortar around it: the region's median against
-        # the median of the mortar 2-5 px outside it (regions ringed by stones keep their decision)
+        # a darker patch of the mortar (its tone drifts, the lighting is not quite flat) is only a little
+        # darker than the mortar around it, a stone of another rock much darker: the region's median against
+        # the median of the mortar 2-5 px outside it (medians, not a step test: an isolated black stone of
+        # low contrast goes too; regions ringed by stones keep their decision)
         d_out = cv2.distanceTransform((lab == 0).astype(np.uint8), cv2.DIST_L2, 3)
         _, near = nearest_label(np.where(keep[lab], lab, 0))
         ring = mask & ~stone & ~void & (d_out > 1.5) & (d_out <= 5.0) & (lab == 0)
