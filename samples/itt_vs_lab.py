@@ -375,6 +375,9 @@ def main(argv=None):
                          "(seeds 1..N) through its thickness, their loads combined under one plate travel "
                          "(diagnose.dem's stacked specimen; the ladder refitted on the stacks; 0: one section)")
     ap.add_argument("--no-size-effect", action="store_true")
+    ap.add_argument("--no-ageing-transfer", action="store_true",
+                    help="no reading of the ageing transfer (mortar:ltoa fitted on lane 1 LTOA, the other lanes' LTOA "
+                         "rows held out; JSON 'ageing_transfer')")
     ap.add_argument("--no-bridging", action="store_true",
                     help="no third step (stiffness+strength+softening+bridging: the bonds' softening tail, crack bridging)")
     ap.add_argument("--bridging-start", type=float, default=BRIDGE_PSI0,
@@ -442,6 +445,17 @@ def main(argv=None):
             write_json(Path(a.json), assemble(report, steps, stats, t_start))
         shown = assemble(report, steps, stats, t_start)["model"]
         final = next(st for st in steps if st["model"] == shown)  # the model the rows report
+        if not a.no_ageing_transfer:
+            log(f"ageing transfer: mortar:ltoa on {final['model']}, fitted on lane 1 LTOA, lanes 2-4 LTOA held out")
+            report["ageing_transfer"] = ageing_transfer(final, stats, secs, bnd, curves_csv, lab_by_id, summ, runner, a)
+            at = report["ageing_transfer"]
+            if at.get("status") == "ok":
+                hm = at["held_out_mean_abs_ratio_error_pct"]
+                log(f"ageing transfer: F {at['factor']:.3g} (z {at['z']:.1f}); held-out lanes' LTOA/STOA ratio error: "
+                    f"d_peak {_f(hm['displacement_at_peak']['before'])} → {_f(hm['displacement_at_peak']['after'])} %, "
+                    f"peak {_f(hm['peak_load']['before'])} → {_f(hm['peak_load']['after'])} %: "
+                    f"{'named' if at['named'] else 'not named'}")
+            write_json(Path(a.json), assemble(report, steps, stats, t_start))
         if a.slices > 1:
             report["slices"] = slices(steps, data, out, conds, stats, bnd, curves_csv, lab_by_id, summ, runner, a)
             write_json(Path(a.json), assemble(report, steps, stats, t_start))
@@ -623,6 +637,141 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
             "per_specimen": per_spec, "wall_s": time.perf_counter() - t0}
 
 
+#: the ageing transfer's search (``ageing_transfer``): at most this many runs of lane 1 LTOA beyond the prediction's
+#: own, stopping once its mean signed displacement-at-peak error is within AGEING_TOL_PCT
+AGEING_RUNS = 4
+AGEING_TOL_PCT = 2.0
+
+
+def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner, a, run_row=None):
+    """Does the PAV-aged binder carry the mixtures' long-term ageing? Read on the ageing's own contrast: a lane's
+    LTOA row over its STOA row, the same sections under both mortars, so what the sections and the lane's transfer
+    get wrong in both cancels. With the mortar of the 20 h PAV sweep the model's LTOA/STOA ratio of the displacement
+    at peak falls far below the lab's (docs/itt_vs_lab.md "The ageing transfer"): the signature of an aged mortar
+    too stiff for its strength. The library effect ``mortar:ltoa`` with a = b = ln F (the LTOA mortar's Burgers
+    stiffnesses and viscosities × F, relaxation times kept) and c = 0 (strength unchanged) is fitted on lane 1 alone:
+    F by a bracketed secant on the ratio's error (the prediction's own runs at F = 1, then at most ``AGEING_RUNS``
+    runs); its standard error from the lab ratio's (the replicates' scatter of both means) over the slope in ln F,
+    a lower bound (the section's own scatter is not in it). Lanes 2-4 are then run at F and held out: the effect
+    is named when F is resolved from 1 (z ≥ 2) and the held-out lanes' mean |ratio error| of the displacement at
+    peak falls by more than twice their mean standard error of the lab ratio, with that of the peak load not rising
+    by more than twice its own. ``run_row(lane, ln F, what)`` → the LTOA row at F (default: the DEM runs; the
+    tests give a stand-in)."""
+
+    if step.get("softening_in_start"):
+        return {"status": "skipped", "reason": "the step carries softening bonds in its start (--softening-gf); "
+                                               "the transfer is read on the ladder's effects only"}
+    t0 = time.perf_counter()
+    tokens, theta = step["tokens"], dict(step["theta"])
+    if "stiffness" not in tokens:
+        return {"status": "skipped", "reason": "the step has no stiffness factor"}
+    stoa = {r["lane"]: r for r in step["rows"] if r["ltoa"] == 0}
+
+    def row_at(lane, ln_f, what):
+        if run_row is not None:
+            return run_row(lane, ln_f, what)
+        from diagnose.dem.fitting import Problem
+
+        key = (lane, 1)
+        dsk = dataset_for(curves_csv, secs, stats[key]["specimens"], stack=a.stack)
+        st = start_params(bnd[(lane, PAV_FOR[1])], note=f"lane {lane} LTOA (pav 20) binder → mortar")
+        pk = Problem(dsk, st, runner, test=pooled_itt(dsk, ITT_OPTIONS))
+        model = pk.model(tokens)
+        th = np.asarray([theta[n] + (ln_f if n == "stiffness" else 0.0) for n in model.names], float)
+        res = pk.combine(run_lab_jobs(runner, pk.jobs(model, th), what))
+        row, _ = row_errors(dsk, res, lab_by_id, summ)
+        return row
+
+    def ratio_err(lane, row, q):
+        """(model LTOA/STOA ratio / the lab's − 1) × 100 of quantity q ('displacement_at_peak' or 'peak_load'):
+        each row's bias is its mean signed error against the condition's replicates."""
+        bl, bs = row.get(f"{q}_bias_pct"), stoa.get(lane, {}).get(f"{q}_bias_pct")
+        if bl is None or bs is None:
+            return None
+        return 100.0 * ((1.0 + bl / 100.0) / (1.0 + bs / 100.0) - 1.0)
+
+    def ratio_se(lane, q):
+        """the lab ratio's standard error (%): the replicates' scatter of both conditions' means"""
+        f = {"displacement_at_peak": "scatter_displacement_at_peak_pct", "peak_load": "scatter_peak_load_pct"}[q]
+        return math.sqrt(sum((stats[(lane, t)][f] / math.sqrt(stats[(lane, t)]["n"])) ** 2 for t in (0, 1)))
+
+    def lab_ratio(lane, q):
+        f = {"displacement_at_peak": "displacement_at_peak_mm", "peak_load": "peak_load_kN"}[q]
+        return stats[(lane, 1)][f] / stats[(lane, 0)][f]
+
+    def g(row):
+        return ratio_err(1, row, "displacement_at_peak")
+
+    r0 = next((r for r in step["rows"] if r["lane"] == 1 and r["ltoa"] == 1), None) or row_at(1, 0.0, "lane 1 LTOA")
+    if g(r0) is None:
+        return {"status": "refused", "reason": f"lane 1 (STOA or LTOA) has no result at F = 1: {r0.get('refused')}"}
+    pts = [(0.0, g(r0), r0)]  # (ln F, the ratio's error %, the LTOA row)
+    # first step: the displacement at peak taken as ∝ 1/F (a brittle bond peaks at strength / stiffness)
+    x = math.log(max(0.2, min(5.0, 1.0 + g(r0) / 100.0)))
+    for _ in range(AGEING_RUNS if abs(g(r0)) > AGEING_TOL_PCT else 0):
+        r = row_at(1, x, f"ageing transfer: lane 1 LTOA, F {math.exp(x):.3g}")
+        if g(r) is None:
+            break
+        pts.append((x, g(r), r))
+        if abs(g(r)) <= AGEING_TOL_PCT:
+            break
+        lo = [p for p in pts if p[1] < 0]
+        hi = [p for p in pts if p[1] > 0]
+        if lo and hi:  # bracketed: the secant between the nearest points on each side (regula falsi)
+            p1, p2 = min(lo, key=lambda p: abs(p[1])), min(hi, key=lambda p: abs(p[1]))
+        else:  # the last two points, extrapolated
+            p1, p2 = pts[-2], pts[-1]
+        if p2[1] == p1[1] or (p2[0] - p1[0]) * (p2[1] - p1[1]) > 0:
+            break  # the ratio does not rise as the mortar softens here: no transfer factor to read
+        x = p1[0] - p1[1] * (p2[0] - p1[0]) / (p2[1] - p1[1])
+        x = max(math.log(0.1), min(math.log(10.0), x))
+    best = min(pts, key=lambda p: abs(p[1]))
+    near = sorted(pts, key=lambda p: abs(p[0] - best[0]))[:2]
+    slope = ((near[1][1] - near[0][1]) / (near[1][0] - near[0][0])
+             if len(near) == 2 and near[1][0] != near[0][0] else None)  # % of the ratio per unit of ln F
+    se = abs(ratio_se(1, "displacement_at_peak") / slope) if slope else None
+    z = abs(best[0]) / se if se else 0.0
+    held = []
+    for lane in LANES[1:]:
+        rb = next((r for r in step["rows"] if r["lane"] == lane and r["ltoa"] == 1), None) or {}
+        ra = row_at(lane, best[0], f"ageing transfer: lane {lane} LTOA at F {math.exp(best[0]):.3g}")
+        held.append({"lane": lane, "ltoa": 1,
+                     "lab_ratio": {q: lab_ratio(lane, q) for q in ("displacement_at_peak", "peak_load")},
+                     "lab_ratio_stderr_pct": {q: ratio_se(lane, q) for q in ("displacement_at_peak", "peak_load")},
+                     "ratio_error_pct": {side: {q: ratio_err(lane, r, q) for q in ("displacement_at_peak", "peak_load")}
+                                         for side, r in (("before", rb), ("after", ra))},
+                     "before": {q: rb.get(q) for q in AGE_KEYS}, "after": {q: ra.get(q) for q in AGE_KEYS}})
+
+    def mean_abs(side, q):
+        v = [h["ratio_error_pct"][side][q] for h in held]
+        return float(np.mean(np.abs(v))) if v and None not in v else None
+
+    summary = {q: {"before": mean_abs("before", q), "after": mean_abs("after", q),
+                   "lab_ratio_stderr_pct": float(np.mean([h["lab_ratio_stderr_pct"][q] for h in held]))}
+               for q in ("displacement_at_peak", "peak_load")}
+    d, pk_ = summary["displacement_at_peak"], summary["peak_load"]
+    named = (z >= 2.0 and None not in (d["before"], d["after"], pk_["before"], pk_["after"])
+             and d["before"] - d["after"] > 2.0 * d["lab_ratio_stderr_pct"]
+             and pk_["after"] - pk_["before"] <= 2.0 * pk_["lab_ratio_stderr_pct"])
+    return {"status": "ok", "effect": "mortar:ltoa", "model": step["model"],
+            "meaning": "the LTOA mortar's Burgers stiffnesses and viscosities × F on top of the 20 h PAV binder's "
+                       "(relaxation times kept, strength unchanged): mortar:ltoa with a = b = ln F per unit of ltoa, "
+                       "c = 0; read on each lane's LTOA/STOA ratio (the same sections under both mortars)",
+            "factor": math.exp(best[0]), "ln_factor": best[0], "ln_factor_stderr": se, "z": z,
+            "stderr_note": "the lab ratio's standard error (replicates of both conditions) over the slope of the "
+                           "ratio's error in ln F; the section's own scatter is not in it (a lower bound)",
+            "fitted_on": {"lane": 1, "lab_ratio": {q: lab_ratio(1, q) for q in ("displacement_at_peak", "peak_load")},
+                          "search": [{"factor": math.exp(p[0]), "ratio_error_pct": {
+                              q: ratio_err(1, p[2], q) for q in ("displacement_at_peak", "peak_load")},
+                              **{q: p[2].get(q) for q in AGE_KEYS}} for p in sorted(pts, key=lambda p: p[0])]},
+            "held_out": held, "held_out_mean_abs_ratio_error_pct": summary,
+            "named": bool(named), "wall_s": time.perf_counter() - t0}
+
+
+AGE_KEYS = ("peak_load_error_pct", "displacement_at_peak_error_pct", "peak_load_bias_pct",
+            "displacement_at_peak_bias_pct", "post_peak_displacement_error_pct")
+
+
 #: the slices' runs go on until the load is below this fraction of their own peak, so the stack reaches its 65 %
 #: point before a slice's run ends (the two fills of parallel_slices then agree: docs/itt_vs_lab.md)
 SLICE_STOP = 0.3
@@ -776,6 +925,20 @@ def assemble(report, steps, stats, t_start):
                                                        "post_peak_displacement_error_pct",
                                                        "model_dissipated_energy_J_m2")} for r in s["rows"]],
                       "wall_s": s["wall_s"]} for s in steps]
+    at = report.get("ageing_transfer") or {}
+    if at.get("status") == "ok":
+        hm = at["held_out_mean_abs_ratio_error_pct"]
+        dd, pp = hm["displacement_at_peak"], hm["peak_load"]
+        words = (f"with the 20 h PAV binder's mortar the model's LTOA/STOA ratio of the displacement at peak is far "
+                 f"below the lab's; mortar:ltoa (the LTOA mortar's stiffness and viscosity × {at['factor']:.2f}, "
+                 f"z {at['z']:.1f}) fitted on lane 1 takes the held-out lanes' mean |error| of that ratio from "
+                 f"{_f(dd['before'])} to {_f(dd['after'])} % (the lab ratio's standard error {dd['lab_ratio_stderr_pct']:.1f} %), "
+                 f"of the peak ratio {_f(pp['before'])} → {_f(pp['after'])} %")
+        if at["named"]:
+            miss = miss + ["mortar:ltoa"]
+            verdict += "; " + words + ": the binder's 20 h PAV ageing, carried 1:1, over-stiffens the aged mixtures' mortar"
+        else:
+            verdict += "; " + words + ": not named (needs z ≥ 2 and a held-out fall beyond twice the standard error)"
     out["missing"], out["verdict"] = miss, verdict
     out["calibration"] = {k: v for k, v in final["calibration"].items() if k not in ("history",)}
     out["per_specimen"] = {s["model"]: s["per_specimen"] for s in steps}
