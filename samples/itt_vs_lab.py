@@ -708,10 +708,13 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
     pts = [(0.0, g(r0), r0)]  # (ln F, the ratio's error %, the LTOA row)
     # first step: the displacement at peak taken as ∝ 1/F (a brittle bond peaks at strength / stiffness)
     x = math.log(max(0.2, min(5.0, 1.0 + g(r0) / 100.0)))
+    refused = []  # factors whose run was refused (e.g. a section's overlap limit), with the reason
     for _ in range(AGEING_RUNS if abs(g(r0)) > AGEING_TOL_PCT else 0):
         r = row_at(1, x, f"ageing transfer: lane 1 LTOA, F {math.exp(x):.3g}")
-        if g(r) is None:
-            break
+        if g(r) is None:  # refused: step back half-way towards the nearest point that ran
+            refused.append({"factor": math.exp(x), "refused": r.get("refused")})
+            x = 0.5 * (x + min(pts, key=lambda p: abs(p[1]))[0])
+            continue
         pts.append((x, g(r), r))
         if abs(g(r)) <= AGEING_TOL_PCT:
             break
@@ -735,19 +738,25 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
     for lane in LANES[1:]:
         rb = next((r for r in step["rows"] if r["lane"] == lane and r["ltoa"] == 1), None) or {}
         ra = row_at(lane, best[0], f"ageing transfer: lane {lane} LTOA at F {math.exp(best[0]):.3g}")
-        held.append({"lane": lane, "ltoa": 1,
+        held.append({"lane": lane, "ltoa": 1, "refused": ra.get("refused"),
                      "lab_ratio": {q: lab_ratio(lane, q) for q in ("displacement_at_peak", "peak_load")},
                      "lab_ratio_stderr_pct": {q: ratio_se(lane, q) for q in ("displacement_at_peak", "peak_load")},
                      "ratio_error_pct": {side: {q: ratio_err(lane, r, q) for q in ("displacement_at_peak", "peak_load")}
                                          for side, r in (("before", rb), ("after", ra))},
                      "before": {q: rb.get(q) for q in AGE_KEYS}, "after": {q: ra.get(q) for q in AGE_KEYS}})
 
+    # the held-out lanes whose runs gave both readings (a refused run is no evidence either way: listed, left out;
+    # at least two lanes must remain)
+    ran = [h for h in held if None not in [h["ratio_error_pct"][s][q] for s in ("before", "after")
+                                           for q in ("displacement_at_peak", "peak_load")]]
+
     def mean_abs(side, q):
-        v = [h["ratio_error_pct"][side][q] for h in held]
-        return float(np.mean(np.abs(v))) if v and None not in v else None
+        v = [h["ratio_error_pct"][side][q] for h in ran]
+        return float(np.mean(np.abs(v))) if len(ran) >= 2 else None
 
     summary = {q: {"before": mean_abs("before", q), "after": mean_abs("after", q),
-                   "lab_ratio_stderr_pct": float(np.mean([h["lab_ratio_stderr_pct"][q] for h in held]))}
+                   "lab_ratio_stderr_pct": float(np.mean([h["lab_ratio_stderr_pct"][q] for h in ran or held])),
+                   "lanes": [h["lane"] for h in ran]}
                for q in ("displacement_at_peak", "peak_load")}
     d, pk_ = summary["displacement_at_peak"], summary["peak_load"]
     named = (z >= 2.0 and None not in (d["before"], d["after"], pk_["before"], pk_["after"])
@@ -764,7 +773,7 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
                           "search": [{"factor": math.exp(p[0]), "ratio_error_pct": {
                               q: ratio_err(1, p[2], q) for q in ("displacement_at_peak", "peak_load")},
                               **{q: p[2].get(q) for q in AGE_KEYS}} for p in sorted(pts, key=lambda p: p[0])]},
-            "held_out": held, "held_out_mean_abs_ratio_error_pct": summary,
+            "refused": refused, "held_out": held, "held_out_mean_abs_ratio_error_pct": summary,
             "named": bool(named), "wall_s": time.perf_counter() - t0}
 
 

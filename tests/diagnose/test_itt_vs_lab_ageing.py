@@ -102,3 +102,35 @@ def test_a_factor_not_resolved_on_lane_1_is_not_named_however_well_it_carries(iv
     assert at["factor"] == pytest.approx(0.8, rel=0.03)
     assert hm["before"] - hm["after"] > 2 * hm["lab_ratio_stderr_pct"]
     assert at["z"] < 2.0 and not at["named"]
+
+
+def test_a_refused_run_steps_back_and_the_factor_is_still_found(ivl):
+    # the stand-in refuses every run below F = 0.62 (a softer mortar's overlap limit): the search steps back
+    step, run_row, calls = _case((0.66, 0.66, 0.66, 0.66))
+
+    def refusing(lane, ln_f, what):
+        if ln_f < math.log(0.62):
+            calls.append((lane, ln_f))
+            return {"refused": ["overlap limit"], "displacement_at_peak_bias_pct": None}
+        return run_row(lane, ln_f, what)
+
+    at = _run(ivl, step, refusing)
+    assert at["refused"] and at["refused"][0]["refused"] == ["overlap limit"]
+    assert at["factor"] == pytest.approx(0.66, rel=0.03) and at["named"]
+
+
+def test_a_refused_held_out_lane_is_left_out_and_two_must_remain(ivl):
+    step, run_row, _ = _case((0.55, 0.55, 0.55, 0.55))
+
+    def refusing(bad):
+        def rr(lane, ln_f, what):
+            if lane in bad:
+                return {"refused": ["blow-up"], "displacement_at_peak_bias_pct": None, "peak_load_bias_pct": None}
+            return run_row(lane, ln_f, what)
+        return rr
+
+    at = _run(ivl, step, refusing({2}))
+    assert at["named"] and at["held_out_mean_abs_ratio_error_pct"]["displacement_at_peak"]["lanes"] == [3, 4]
+    assert at["held_out"][0]["refused"] == ["blow-up"]
+    at = _run(ivl, step, refusing({2, 3}))
+    assert not at["named"] and at["held_out_mean_abs_ratio_error_pct"]["displacement_at_peak"]["after"] is None
