@@ -984,6 +984,7 @@ class Calibration:
             "n_residuals": f.n,
             "bic": f.bic,
             "runs": dict(self.problem.runner.stats),
+            "code_version": _code_json(self.problem),
             "settings": self.problem.settings,
             **({"section_settings": self.problem.section_settings}
                if any(len(x) > 1 for x in self.problem.section_settings) else {}),
@@ -991,6 +992,12 @@ class Calibration:
 
 
 _finite = finite_json  # (one sanitiser for every result JSON: asphalt_dem.fileio)
+
+
+def _code_json(problem):
+    """The output JSON's ``code_version`` (:meth:`Runner.code_json`): the code the runs went through."""
+    r = problem.runner
+    return r.code_json(problem.test.name) if hasattr(r, "code_json") else None
 
 
 def load_start(params=None, preset=None, test="itt"):

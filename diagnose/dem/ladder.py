@@ -38,7 +38,7 @@ from asphalt_dem import replicates
 from ..core import Diagnosis as _RheologyDiagnosis
 from ..ranking import F_ALPHA, Step, decide
 from . import effects as E
-from .fitting import (MAX_ITER, START_TOL, Point, Problem, _finite, _moments, _surface,
+from .fitting import (MAX_ITER, START_TOL, Point, Problem, _code_json, _finite, _moments, _surface,
                       broyden_update, estimate_jitter, jitter_probe, levenberg_marquardt, load_start,
                       refresh_jacobian, rescore, scaling_start, secant_step, surrogate_fit)
 from .protocol import get_test
@@ -203,6 +203,7 @@ class DemDiagnosis:
             "conditions": self.dataset.condition_names,
             "verdict": self.verdict,
             "runs": dict(self.problem.runner.stats),
+            "code_version": _code_json(self.problem),
             "ladder_options": dict(getattr(self, "options", {})),
             "files": [str(f) for f in self.files],
             "wall_s": round(self.wall_s, 2)})

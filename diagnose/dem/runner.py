@@ -6,6 +6,11 @@ By default a ``LocalCluster`` with one single-threaded worker process per core i
 one machine; the specimen arrays travel with each task, so workers need no shared disk). A run that blows up
 (:class:`~asphalt_dem.errors.SimulationError`) or is refused (:class:`~asphalt_dem.errors.InputError`, e.g. an
 unstable time step) comes back as a *refused point* ``{"status": "refused", "reason": …}``, never a crash.
+
+Every result says which code made it (``code_version``: :func:`diagnose.dem.cache.code_version`, computed on the
+worker that ran it); the cache reuses a run only for the same code (unless ``ASPHALT_DEM_CACHE_CODE=ignore``,
+:func:`diagnose.dem.cache.code_policy`). A worker whose code differs from this process's (a remote cluster on
+another version) is said once on stderr and counted (``code_json``): its runs are kept under its own code version.
 """
 from __future__ import annotations
 
@@ -14,7 +19,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-from .cache import RunCache, run_key
+from .cache import RunCache, code_policy, code_version, run_key
 
 
 @dataclass
@@ -50,6 +55,7 @@ def execute(test_name, spec, params, settings):
         r = {"status": "refused", "reason": f"floating-point error: {e}"}
     r["wall_s"] = _t.perf_counter() - t0
     r["cpu_s"] = _t.process_time() - c0  # the run's own CPU time: what it costs on an idle core
+    r["code_version"] = code_version(test_name)  # the code that made it, as this worker has it (the cache's key)
     return r
 
 
@@ -77,6 +83,22 @@ class Runner:
         self._own = client is None
         self.stats = {"runs": 0, "cache_hits": 0, "refused": 0, "run_wall_s": 0.0, "batches": 0}
         self.stages = {}
+        self.cache_code = code_policy()  # check | ignore (ASPHALT_DEM_CACHE_CODE), said loudly when ignore
+        self.code = {}  # test -> this process's code version
+        self.code_stats = {"cache_hits_other_code": 0, "runs_other_worker_code": 0}
+
+    def code_json(self, test=None):
+        """The output JSON's ``code_version``: the fingerprint of the code the runs went through (one test:
+        its string; several: {test: string}), how many source modules it covers, the cache policy
+        (``check`` | ``ignore``) and the runs reused from other code or made by a worker on other code."""
+        from .cache import code_modules
+
+        tests = [test] if test else (sorted(self.code) or ["itt"])
+        fp = {t: code_version(t) for t in tests}
+        n = {t: len(code_modules(t)) for t in tests}
+        one = len(tests) == 1
+        return {"fingerprint": fp[tests[0]] if one else fp, "modules": n[tests[0]] if one else n,
+                "cache_code": self.cache_code, **self.code_stats}
 
     # ---- the cluster
     def client(self):
@@ -124,9 +146,15 @@ class Runner:
         st["batches"] += 1
         st["jobs"] += len(jobs)
         t_batch = time.perf_counter()
+        for j in jobs:
+            if j.test not in self.code:
+                self.code[j.test] = code_version(j.test)
         for i, k in enumerate(keys):
-            r = self.cache.get(k)
+            code = self.code[jobs[i].test]
+            r = self.cache.get(k, code, any_code=self.cache_code == "ignore")
             if r is not None:
+                if r.get("code_version") != code:
+                    self.code_stats["cache_hits_other_code"] += 1
                 out[i] = r
                 self.stats["cache_hits"] += 1
                 st["cache_hits"] += 1
@@ -147,13 +175,21 @@ class Runner:
             futs = {}
             for k, idx in todo.items():
                 j = jobs[idx[0]]
-                f = cl.submit(execute, j.test, j.spec, j.params, j.settings, key=f"dem-{k}", pure=False)
+                # (the Dask key names the code too: a cluster still holding other code's result never returns it)
+                f = cl.submit(execute, j.test, j.spec, j.params, j.settings, key=f"dem-{k}-{self.code[j.test]}",
+                              pure=False)
                 futs[f] = k
             t0 = time.perf_counter()
             try:
                 for f in as_completed(list(futs)):
                     k = futs[f]
                     r = f.result()
+                    if r.get("code_version") != self.code[jobs[todo[k][0]].test]:
+                        self.code_stats["runs_other_worker_code"] += 1
+                        if self.code_stats["runs_other_worker_code"] == 1:
+                            print(f"asphalt-dem: WARNING: a Dask worker runs other code than this process "
+                                  f"(code version {r.get('code_version')} there, {self.code[jobs[todo[k][0]].test]} "
+                                  "here): its runs are cached under its own version", file=sys.stderr)
                     self.cache.put(k, r)
                     self.stats["runs"] += 1
                     self.stats["refused"] += r.get("status") != "ok"
