@@ -320,10 +320,16 @@ def stack_energy(results):
 
 def run_lab_jobs(runner, jobs, desc):
     """Results of diagnose.dem Jobs run by :func:`lab_run` on the runner's cluster, cached by content."""
-    from diagnose.dem.cache import run_key
+    import hashlib
+
+    from diagnose.dem.cache import code_version, run_key
 
     keys = ["lab-1-" + run_key(j.spec_hash, j.params, j.settings) for j in jobs]
-    out = {k: runner.cache.get(k) for k in set(keys)}
+    # the code of a lab run: the ITT's (diagnose.dem.cache.code_version) and this file's (lab_run)
+    code = hashlib.sha256((code_version("itt") + hashlib.sha256(Path(__file__).read_bytes()).hexdigest())
+                          .encode()).hexdigest()[:24]
+    any_code = runner.cache_code == "ignore"
+    out = {k: runner.cache.get(k, code, any_code=any_code) for k in set(keys)}
     todo = {k: j for k, j in zip(keys, jobs) if out[k] is None}
     if todo:
         log(f"{desc}: {len(todo)} run(s)")
@@ -333,7 +339,7 @@ def run_lab_jobs(runner, jobs, desc):
         futs = {cl.submit(lab_run, j.spec, j.params, j.settings, pure=False): k for k, j in todo.items()}
         for f in as_completed(list(futs)):  # each result cached as soon as it is back
             k = futs[f]
-            out[k] = f.result()
+            out[k] = {**f.result(), "code_version": code}
             runner.cache.put(k, out[k])
             runner.stats["runs"] += 1
     return [out[k] for k in keys]

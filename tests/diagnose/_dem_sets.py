@@ -23,7 +23,8 @@ def runner(tmp_path_factory):
     from diagnose.dem import Runner
 
     # ASPHALT_DEM_TEST_CACHE: a run cache kept across sessions, for reruns while developing (runs are keyed by
-    # specimen, parameters, settings and the cache VERSION); by default a fresh one per session
+    # specimen, parameters, settings and the cache VERSION, and reused only by the code that made them:
+    # diagnose.dem.cache.code_version); by default a fresh one per session
     r = Runner(cache=os.environ.get("ASPHALT_DEM_TEST_CACHE") or tmp_path_factory.mktemp("dem-cache"), n_workers=2,
                progress=False)
     yield r

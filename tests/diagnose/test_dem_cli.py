@@ -131,6 +131,12 @@ def test_calibrate_and_diagnose_on_sections_from_a_gradation(synth_set, gradatio
     assert j2["runs"]["cache_hits"] >= n_start, (j2["runs"], n_start)
     assert j2["runs"]["runs"] < j["runs"]["runs"], (j2["runs"], j["runs"])
     assert j2["inputs"]["synth_sections"]["assignment"] == s["assignment"]
+    # both JSONs say which code made their runs (diagnose.dem.cache.code_version) and that none came from other code
+    from diagnose.dem.cache import code_version
+
+    for jj in (j, j2):
+        assert jj["code_version"]["fingerprint"] == code_version("itt") and jj["code_version"]["cache_code"] == "check"
+        assert jj["code_version"]["cache_hits_other_code"] == 0 and jj["code_version"]["runs_other_worker_code"] == 0
 
 
 # ------------------------------------------------------------------------------------------------ refusals
