@@ -12,14 +12,15 @@ def add_arguments(p):
     p.add_argument("--model", help="start model, e.g. burgers+tts (rheology; required without --dem)")
     p.add_argument("--json", required=True, metavar="OUT.json", help="write the diagnosis (ladder, missing, final)")
     p.add_argument("--report", metavar="DIR", help="also write plots and verdict.md/verdict.txt here")
-    p.add_argument("--seed", type=int, default=0, help="seed of the fits (default 0)")
-    p.add_argument("--tref-c", type=float, default=None, help="reference temperature of the master curve (°C)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the fits (default 0; rheology only)")
+    p.add_argument("--tref-c", type=float, default=None, help="reference temperature of the master curve (°C; "
+                   "rheology only)")
     p.add_argument("--refit-top", type=int, default=None,
                    help="how many of the best-scored candidates are refitted at each step (default 3, --dem too)")
     p.add_argument("--max-steps", type=int, default=None, help="at most this many effects are added (default 6; --dem: 3, counted in the final model: "
                         "an effect the backward check dropped again does not count)")
     p.add_argument("--exclude", default="", help="comma-separated effect names never to try (e.g. specimen)")
-    p.add_argument("--no-kk", action="store_true", help="skip the Kramers-Kronig check of the data")
+    p.add_argument("--no-kk", action="store_true", help="skip the Kramers-Kronig check of the data (rheology only)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     g = p.add_argument_group("DEM diagnosis (--dem): the DEM's virtual test against measured curves")
     from .dem.protocol import TESTS
@@ -78,7 +79,8 @@ def run(args):
 
     log = None if args.quiet else (lambda s: print(f"diagnose: {s}", file=sys.stderr))
     exclude = tuple(x.strip() for x in args.exclude.split(",") if x.strip())
-    d = diagnose(args.data, args.model, refit_top=args.refit_top, max_steps=args.max_steps, seed=args.seed,
+    d = diagnose(args.data, args.model, refit_top=args.refit_top, max_steps=args.max_steps,
+                 seed=0 if args.seed is None else args.seed,
                  tref_C=args.tref_c, exclude=exclude, log=log, check_kk=not args.no_kk)
     if args.report:
         from .report import write_report

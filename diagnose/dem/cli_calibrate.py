@@ -105,7 +105,8 @@ def add_arguments(p):
                    "stiffness,strength for itt, stiffness,viscosity for dsr and dynmod; e.g. stiffness,strength,interface:rap)")
     p.add_argument("--json", required=True, metavar="OUT.json", help="write the calibration here")
     p.add_argument("--plot", metavar="PNG", help="overlay of simulated and measured curves")
-    p.add_argument("--max-iter", type=int, default=8, help="Levenberg–Marquardt iterations (default 8)")
+    p.add_argument("--max-iter", type=int, default=None, help="iterations of the fit: response-surface steps "
+                   "(itt, default 5) or Levenberg–Marquardt iterations (dsr, dynmod, default 8)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or log lines on stderr")
 
 
@@ -281,8 +282,8 @@ def run(args):
 
     from .protocol import get_test
 
-    if args.max_iter < 1:
-        raise InputError("must be at least 1", field="--max-iter", fix="use --max-iter 8")
+    if args.max_iter is not None and args.max_iter < 1:
+        raise InputError("must be at least 1", field="--max-iter", fix="use --max-iter 5, or leave it out")
     test = get_test(args.dem or "itt")
     fit = [t.strip() for t in (args.fit if args.fit is not None else ",".join(test.base)).split(",") if t.strip()]
     if not fit:

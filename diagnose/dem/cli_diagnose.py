@@ -17,6 +17,12 @@ def run_dem(args):
     from .protocol import get_test
 
     test = get_test(args.dem)
+    # the rheology diagnose's own options: a DEM diagnosis has no use for them (said, not silently dropped)
+    for opt, given in (("--seed", args.seed is not None), ("--tref-c", args.tref_c is not None),
+                       ("--no-kk", args.no_kk)):
+        if given:
+            raise InputError(f"{opt} belongs to the rheology diagnose (--model), not to --dem {args.dem}",
+                             field=opt, fix=f"leave {opt} out with --dem")
     if args.model:
         raise InputError(f"--model names a rheology model; the DEM's base is {'+'.join(test.base)} with --dem {args.dem}",
                          field="--model", fix="leave --model out with --dem")

@@ -1014,13 +1014,15 @@ def load_start(params=None, preset=None, test="itt"):
 
 
 def calibrate(curves, specimens_dir=None, *, params=None, preset=None, fit=("stiffness", "strength"), runner=None,
-              cache=None, scheduler=None, progress=True, specimens=None, theta0=None, max_iter=MAX_ITER, log=None,
+              cache=None, scheduler=None, progress=True, specimens=None, theta0=None, max_iter=None, log=None,
               dataset=None, itt_options=None, jitter=None, method=None):
     """Fit the named factors (``fit``: effect tokens) to the measured curves; a :class:`Calibration`.
 
     ``curves``: ITT curve CSV path(s) (or ``dataset``: a :class:`~diagnose.dem.protocol.Dataset`);
     ``specimens_dir``: DIR/SPECIMEN.npz; ``params``: start set (dict or path; or ``preset``);
-    ``runner``: a :class:`Runner` (else one is made from ``cache``/``scheduler`` and closed afterwards).
+    ``runner``: a :class:`Runner` (else one is made from ``cache``/``scheduler`` and closed afterwards);
+    ``max_iter``: the fit's iterations, None = its method's own (the response surface's ``SURROGATE_ITER`` steps,
+    Levenberg–Marquardt's ``MAX_ITER``).
     """
     from .protocol import read_itt_curves
 
@@ -1044,9 +1046,11 @@ def calibrate(curves, specimens_dir=None, *, params=None, preset=None, fit=("sti
             estimate_jitter(prob, model, p0, log=log)
             p0 = rescore(prob, p0)
         if method == "surface":
-            f = surrogate_fit(prob, model, th0, start=p0, log=log, desc="calibrate")
+            f = surrogate_fit(prob, model, th0, start=p0, log=log, desc="calibrate",
+                              max_iter=SURROGATE_ITER if max_iter is None else max_iter)
         elif method == "lm":
-            f = levenberg_marquardt(prob, model, th0, start=p0, max_iter=max_iter, log=log, desc="calibrate")
+            f = levenberg_marquardt(prob, model, th0, start=p0, max_iter=MAX_ITER if max_iter is None else max_iter,
+                                    log=log, desc="calibrate")
         else:
             raise ValueError(f"unknown calibration method {method!r} (surface, lm)")
     finally:
