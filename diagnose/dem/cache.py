@@ -4,7 +4,7 @@ The *content key* (:func:`run_key`) is the SHA-256 of the specimen's content has
 the test settings (canonical JSON) plus :data:`VERSION` (bumped when a run's meaning changes) and the meaning
 versions of the contact laws the parameter set uses (:data:`LAW_VERSIONS`). The *code version*
 (:func:`code_version`) is a fingerprint of the source bytes of the code that turns such a job into a result
-(:data:`ENGINE_MODULES`, :data:`RUN_MODULES`): an entry is stored as ``DIR/kk/KEY/CODE.json`` and found only by
+(:data:`ENGINE_MODULES`, :data:`RUN_MODULES`) and of the versions of the libraries it imports: an entry is stored as ``DIR/kk/KEY/CODE.json`` and found only by
 the code that made it, so upgrading asphalt-dem or fixing a contact law never replays a stale run. An entry
 written before code versions existed (``DIR/kk/KEY.json``, or one without ``code_version``) is a miss.
 
@@ -120,10 +120,26 @@ def _imports(name, source, is_package):
     return out
 
 
+def _lib_version(name):
+    """The installed version of the library imported as ``name`` (``unknown`` when it has no distribution)."""
+    from importlib import metadata
+
+    for dist in (name, None):
+        try:
+            if dist is None:  # an import name that is not its distribution's (slower: every distribution read)
+                dist = (metadata.packages_distributions().get(name) or [name])[0]
+            return f"{dist}=={metadata.version(dist)}"
+        except Exception:  # noqa: BLE001 - a name without a distribution (a vendored or frozen module)
+            continue
+    return "unknown"
+
+
 def code_modules(test="itt"):
     """[(module, sha256 of its source bytes)] of the code a run of ``test`` goes through, sorted: the closure of
-    :data:`ENGINE_MODULES` within :data:`PROJECT_PACKAGES` (less :data:`PICTURE_MODULES`) and :data:`RUN_MODULES`.
-    A module whose source cannot be read counts as ``missing``."""
+    :data:`ENGINE_MODULES` within :data:`PROJECT_PACKAGES` (less :data:`PICTURE_MODULES`) and :data:`RUN_MODULES`;
+    and ``("lib:NAME", "DIST==VERSION")`` of every third-party library that closure imports (numpy, numba …: a
+    new numba compiles the kernels anew, and a bonded-disk run is chaotic in its round-off). A module whose
+    source cannot be read counts as ``missing``."""
     return _code(test)[1]
 
 
@@ -138,11 +154,14 @@ def _code(test):
     if test not in _CODE:
         if test not in ENGINE_MODULES:
             raise KeyError(f"no code version for virtual test '{test}' (cache.ENGINE_MODULES)")
-        seen = {}
+        seen, libs = {}, set()
         todo = list(ENGINE_MODULES[test])
         while todo:
             m = todo.pop()
-            if m in seen or m in PICTURE_MODULES or m.split(".")[0] not in PROJECT_PACKAGES:
+            top = m.split(".")[0]
+            if top not in PROJECT_PACKAGES and top and top not in sys.stdlib_module_names and top != "diagnose":
+                libs.add(top)  # a library the engine imports (numpy, numba …): its version is part of the code
+            if m in seen or m in PICTURE_MODULES or top not in PROJECT_PACKAGES:
                 continue
             f = _module_file(m)
             if f is None:
@@ -157,6 +176,8 @@ def _code(test):
         for m in RUN_MODULES[test]:
             f = _module_file(m)
             seen[m] = hashlib.sha256(f.read_bytes()).hexdigest() if f is not None else "missing"
+        for lib in libs:
+            seen[f"lib:{lib}"] = _lib_version(lib)
         mods = sorted(seen.items())
         h = hashlib.sha256(f"{VERSION}|{test}".encode())
         for m, d in mods:

@@ -3,7 +3,8 @@
 * the fingerprint (``code_version``) follows the source bytes of the code a run goes through: a comment in a
   contact law changes the ITT's and not the DSR's; pictures, the fitting, docs change nothing (a copy of the
   project's packages, read by a fresh interpreter);
-* a run loads no project engine module the fingerprint leaves out (one tiny ITT run in a fresh interpreter);
+* a run loads no project engine module the fingerprint leaves out (one tiny ITT run in a fresh interpreter); the
+  versions of the numerical libraries the engine imports (numpy, numba …) are in it;
 * the cache: the same code version hits, another misses, an entry of the format before code versions (or one
   that does not say its code) misses cleanly; ``ASPHALT_DEM_CACHE_CODE=ignore`` reuses other code's runs, says so
   on stderr and in ``code_json``; through a :class:`~diagnose.dem.runner.Runner` with real (tiny) runs.
@@ -227,3 +228,17 @@ def test_runner_reruns_after_a_code_change(tmp_path, client, job, monkeypatch, c
     monkeypatch.setenv("ASPHALT_DEM_CACHE_CODE", "sometimes")
     with pytest.raises(InputError, match="ASPHALT_DEM_CACHE_CODE"):
         _run(tmp_path, client, job)
+
+
+def test_fingerprint_names_the_numerical_libraries():
+    """numba compiles the kernels and a bonded-disk run is chaotic in its round-off: the versions of the libraries
+    the engine imports are part of the code version."""
+    from importlib import metadata
+
+    from diagnose.dem.cache import code_modules
+
+    for test in ("itt", "dsr", "dynmod"):
+        libs = dict(m for m in code_modules(test) if m[0].startswith("lib:"))
+        for name in ("numpy", "numba"):
+            assert libs.get(f"lib:{name}") == f"{name}=={metadata.version(name)}", (test, libs)
+        assert not any(k[4:] in ("dask", "distributed") for k in libs)  # the scheduler is not the run's code
