@@ -32,10 +32,11 @@ def add_arguments(p):
     g.add_argument("--specimens", metavar="DIR", help="--dem: folder with DIR/SPECIMEN.npz of every measured specimen, "
                    "or DIR/SPECIMEN/*.npz: a stack of sections through its thickness (--dem dsr/dynmod: dem3d "
                    "specimens, optional)")
-    g.add_argument("--params", metavar="START.json", help="--dem: start parameter set (dem2d JSON; --dem dsr/dynmod: a "
-                   "dem3d mastic P.json or an asphalt-dem fit JSON)")
-    g.add_argument("--preset", help="--dem: start from a named preset instead (default sheng2020; --dem dsr/dynmod: a "
-                   "dem3d preset, default dsr-example / dynmod-example)")
+    start = g.add_mutually_exclusive_group()  # as calibrate's: both given, one would be dropped silently
+    start.add_argument("--params", metavar="START.json", help="--dem: start parameter set (dem2d JSON; --dem "
+                       "dsr/dynmod: a dem3d mastic P.json or an asphalt-dem fit JSON)")
+    start.add_argument("--preset", help="--dem: start from a named preset instead (default sheng2020; --dem "
+                       "dsr/dynmod: a dem3d preset, default dsr-example / dynmod-example)")
     g.add_argument("--scheduler", metavar="ADDRESS", help="--dem: Dask scheduler address (default: a LocalCluster)")
     g.add_argument("--workers", type=int, default=None, help="--dem: LocalCluster workers (default: the cores)")
     g.add_argument("--cache", metavar="DIR", help="--dem: run cache (default: .dem-cache beside the output JSON)")

@@ -68,3 +68,14 @@ def test_calibrate_max_iter_reaches_the_surface_fit(tiny_set, monkeypatch, capsy
     assert seen == [1, fitting.SURROGATE_ITER]  # left out: the surface's own default, as before
     assert cli.main([*common, "--json", str(d / "bad.json"), "--max-iter", "0"]) == 2
     assert "--max-iter" in capsys.readouterr().err and not (d / "bad.json").exists()
+
+
+@pytest.mark.parametrize("command", ["calibrate", "diagnose"])
+def test_params_and_preset_exclude_each_other(tmp_path, capsys, command):
+    """One start: ``--params`` and ``--preset`` together are refused by both commands (argparse, exit 2), where
+    ``diagnose --dem`` took --params and dropped --preset without a word."""
+    args = [command, str(tmp_path / "c.csv"), "--dem", "itt", "--specimens", str(tmp_path), "--params",
+            str(tmp_path / "p.json"), "--preset", "sheng2020", "--json", str(tmp_path / "o.json")]
+    with pytest.raises(SystemExit) as e:
+        cli.main(args)
+    assert e.value.code == 2 and "not allowed with argument" in capsys.readouterr().err
