@@ -455,6 +455,11 @@ def main(argv=None):
                     f"d_peak {_f(hm['displacement_at_peak']['before'])} → {_f(hm['displacement_at_peak']['after'])} %, "
                     f"peak {_f(hm['peak_load']['before'])} → {_f(hm['peak_load']['after'])} %: "
                     f"{'named' if at['named'] else 'not named'}")
+                pf = at.get("power_form")
+                if pf:
+                    pm = pf["held_out_mean_abs_ratio_error_pct"]
+                    log(f"ageing transfer, power form (F = r^(k-1), k {pf['k']:.3f}): held-out ratio error d_peak "
+                        f"{_f(pm['displacement_at_peak'])} %, peak {_f(pm['peak_load'])} %")
             write_json(Path(a.json), assemble(report, steps, stats, t_start))
         if a.slices > 1:
             report["slices"] = slices(steps, data, out, conds, stats, bnd, curves_csv, lab_by_id, summ, runner, a)
@@ -758,6 +763,28 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
                    "lab_ratio_stderr_pct": float(np.mean([h["lab_ratio_stderr_pct"][q] for h in ran or held])),
                    "lanes": [h["lane"] for h in ran]}
                for q in ("displacement_at_peak", "peak_load")}
+    # the same factor carried as a power of each lane's binder stiffening instead of per unit of ltoa: F_L =
+    # r_L^(k−1), r the 20 h PAV binder's |G*| (25 °C, 1 Hz) over the unaged one's, k − 1 = ln F / ln r_1 from lane 1
+    # (mortar:COL with COL = ln r: a one-parameter alternative, reported beside the named form, not used to name)
+    power = None
+    if bnd is not None and all((ln, p) in bnd and bnd[(ln, p)].get("G_star_1Hz_Pa") for ln in LANES for p in (0, 20)):
+        lr = {ln: math.log(bnd[(ln, 20)]["G_star_1Hz_Pa"] / bnd[(ln, 0)]["G_star_1Hz_Pa"]) for ln in LANES}
+        if lr[1] > 0:
+            km1 = best[0] / lr[1]
+            pw = []
+            for h in held:
+                lane = h["lane"]
+                rp = row_at(lane, km1 * lr[lane], f"ageing transfer (power form): lane {lane} LTOA at F "
+                                                  f"{math.exp(km1 * lr[lane]):.3g}")
+                pw.append({"lane": lane, "factor": math.exp(km1 * lr[lane]), "binder_ratio": math.exp(lr[lane]),
+                           "refused": rp.get("refused"),
+                           "ratio_error_pct": {q: ratio_err(lane, rp, q) for q in ("displacement_at_peak", "peak_load")},
+                           "after": {q: rp.get(q) for q in AGE_KEYS}})
+            ok = [x for x in pw if None not in x["ratio_error_pct"].values()]
+            power = {"k": 1.0 + km1, "binder_ratio_lane1": math.exp(lr[1]), "held_out": pw,
+                     "held_out_mean_abs_ratio_error_pct": {
+                         q: (float(np.mean([abs(x["ratio_error_pct"][q]) for x in ok])) if len(ok) >= 2 else None)
+                         for q in ("displacement_at_peak", "peak_load")}}
     d, pk_ = summary["displacement_at_peak"], summary["peak_load"]
     named = (z >= 2.0 and None not in (d["before"], d["after"], pk_["before"], pk_["after"])
              and d["before"] - d["after"] > 2.0 * d["lab_ratio_stderr_pct"]
@@ -773,7 +800,7 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
                           "search": [{"factor": math.exp(p[0]), "ratio_error_pct": {
                               q: ratio_err(1, p[2], q) for q in ("displacement_at_peak", "peak_load")},
                               **{q: p[2].get(q) for q in AGE_KEYS}} for p in sorted(pts, key=lambda p: p[0])]},
-            "refused": refused, "held_out": held, "held_out_mean_abs_ratio_error_pct": summary,
+            "refused": refused, "held_out": held, "held_out_mean_abs_ratio_error_pct": summary, "power_form": power,
             "named": bool(named), "wall_s": time.perf_counter() - t0}
 
 

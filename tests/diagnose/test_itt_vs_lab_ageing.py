@@ -134,3 +134,18 @@ def test_a_refused_held_out_lane_is_left_out_and_two_must_remain(ivl):
     assert at["held_out"][0]["refused"] == ["blow-up"]
     at = _run(ivl, step, refusing({2, 3}))
     assert not at["named"] and at["held_out_mean_abs_ratio_error_pct"]["displacement_at_peak"]["after"] is None
+
+
+def test_the_power_form_carries_lane_1s_factor_as_a_power_of_each_binders_stiffening(ivl):
+    # the truth: F_L = r_L^(k−1) with k = 0.1; lane 1's factor read per unit of ltoa misses the other lanes, the
+    # power form carries it exactly
+    r = {1: 1.8, 2: 1.9, 3: 1.6, 4: 2.2}
+    step, run_row, _ = _case(tuple(r[ln] ** (0.1 - 1.0) for ln in (1, 2, 3, 4)))
+    bnd = {(ln, p): {"G_star_1Hz_Pa": 1e6 * (r[ln] if p == 20 else 1.0)} for ln in (1, 2, 3, 4) for p in (0, 20)}
+    at = ivl.ageing_transfer(step, _stats(), None, bnd, None, None, None, None, SimpleNamespace(stack=0),
+                             run_row=run_row)
+    pf = at["power_form"]
+    assert pf["k"] == pytest.approx(0.1, abs=0.03)
+    const = at["held_out_mean_abs_ratio_error_pct"]["displacement_at_peak"]["after"]
+    assert pf["held_out_mean_abs_ratio_error_pct"]["displacement_at_peak"] < 0.5 * const
+    assert _run(ivl, step, run_row)["power_form"] is None  # no binder sweeps: no power form
