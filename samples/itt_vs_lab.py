@@ -325,8 +325,11 @@ def run_lab_jobs(runner, jobs, desc):
     from diagnose.dem.cache import code_version, run_key
 
     keys = ["lab-1-" + run_key(j.spec_hash, j.params, j.settings) for j in jobs]
-    # the code of a lab run: the ITT's (diagnose.dem.cache.code_version) and this file's (lab_run)
-    code = hashlib.sha256((code_version("itt") + hashlib.sha256(Path(__file__).read_bytes()).hexdigest())
+    # the code of a lab run: the ITT's (diagnose.dem.cache.code_version) and lab_run's own source (the rest of this
+    # file only chooses which jobs to run, and a job's content is in its key: editing the readings reuses every run)
+    import inspect
+
+    code = hashlib.sha256((code_version("itt") + hashlib.sha256(inspect.getsource(lab_run).encode()).hexdigest())
                           .encode()).hexdigest()[:24]
     any_code = runner.cache_code == "ignore"
     out = {k: runner.cache.get(k, code, any_code=any_code) for k in set(keys)}
