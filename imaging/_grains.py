@@ -38,6 +38,29 @@ H_MM = 0.0
 NECK_RATIO = 0.75
 #: markers: every regional maximum of the distance transform with a dynamic of at least this (px)
 H_MARKER_PX = 0.5
+#: markers on a mask with labelling noise (at least NOISY_HOLES_PER_STONE pin holes per typical stone
+#: area, :func:`holes_per_stone`), where the size prior does not run: a regional maximum needs this
+#: dynamic. An edge moved by a smooth noise of a few tenths of a pixel moves the distance transform's
+#: ridge by as much, and along the long flat ridge of an elongated or rectangular stone that makes
+#: maxima of dynamic 0.5-1 px, each a piece; the concavity rule keeps their lines (they end on straight
+#: edges, 0.56-0.61 > CONCAVITY). Noisy polygon masks at 75 % (tests/imaging/indep.py, seeds 1-8): h 0.5
+#: +15.4 %, 0.75 +3.2 %, 1.0 -2.7 %, 1.5 -12.5 % mean; held-out seeds 15-22: +10.6 % -> -1.1 % at 0.75
+#: (bench/imaging.py, docs/imaging.md "Noisy masks: the markers' dynamic")
+H_MARKER_NOISY_PX = 0.75
+#: a mask is taken as carrying labelling noise when clean_mask filled at least this many pin holes per
+#: typical stone area (pi w^2): noisy polygon masks 0.56-0.89 at 75 %, 0.92-1.37 at 85 %; the clean
+#: ellipse, polygon and make_mosaic packings 0-0.04 (seeds 1-8 and 15-22, 75-96 %)
+NOISY_HOLES_PER_STONE = 0.2
+
+
+def holes_per_stone(cinfo, area_px):
+    """Pin holes filled by clean_mask per typical stone area (pi w^2, w = the stones' half-width)."""
+    w = float(cinfo.get("half_width_px") or 0.0)
+    if w <= 0 or area_px <= 0:
+        return 0.0
+    return float(cinfo.get("n_holes_filled", 0)) / (area_px / (np.pi * w * w))
+
+
 #: method 'auto' uses the concavity rule when the aggregate covers more than this share of the
 #: specimen (a dense packing, where broad contacts are the rule) and the neck rule below it (a mix,
 #: where a broad neck is more often a rough stone than two stones)
@@ -163,7 +186,8 @@ def watershed_split(mask, h_px=H_PX, neck_ratio=NECK_RATIO, smooth_px=0.0):
 
 def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=NECK_RATIO,
                     min_area_px=4, frag_px=30, method="auto", concavity=CONCAVITY, return_scores=False,
-                    size_prior="auto", area_rule="auto", clean=True, dominant_spread="auto", flush="auto"):
+                    size_prior="auto", area_rule="auto", clean=True, dominant_spread="auto", flush="auto",
+                    noisy_markers=True):
     """Separate touching aggregates of a phase label image into grains.
 
     Parameters
@@ -200,6 +224,11 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
         (default: both where the stones cover less than :data:`imaging._flush.FLUSH_COVERAGE`).
     clean : drop specks (and, if asked there, fill pin holes) of each phase's mask before splitting it
         (:func:`imaging._clean.clean_mask`; the grains are cut back to the given mask).
+    noisy_markers : ('concavity', where the size prior does not run) on a mask that carries labelling
+        noise — ``clean`` filled at least :data:`NOISY_HOLES_PER_STONE` pin holes per typical stone
+        area — the markers need a dynamic of :data:`H_MARKER_NOISY_PX` instead of
+        :data:`H_MARKER_PX` (the scores' ``mask_clean`` gives ``holes_per_stone``, ``noisy`` and
+        ``h_marker_px`` per phase). False: always :data:`H_MARKER_PX`.
 
     Returns
     -------
@@ -250,9 +279,18 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
             for k in ("n_holes_filled", "n_specks"):
                 clean_info[k] += cinfo[k]
             clean_info["half_width_px"][str(ph)] = cinfo["half_width_px"]
+        h_marker = H_MARKER_PX
+        if clean:  # labelling noise: pin holes; where the size prior is off, markers above the ridge noise
+            hps = holes_per_stone(cinfo, int(m.sum()))
+            noisy = hps >= NOISY_HOLES_PER_STONE
+            clean_info.setdefault("holes_per_stone", {})[str(ph)] = round(hps, 3)
+            clean_info.setdefault("noisy", {})[str(ph)] = bool(noisy)
+            if noisy and noisy_markers and not size_prior:
+                h_marker = H_MARKER_NOISY_PX
+        clean_info.setdefault("h_marker_px", {})[str(ph)] = h_marker
         if method == "concavity":
-            g, sc = split_mask(m, concavity=concavity, h_interior_px=h, frag_px=frag_px, size_prior=size_prior,
-                               area_rule=area_rule, dominant_spread=dominant_spread, flush=flush)
+            g, sc = split_mask(m, h_px=h_marker, concavity=concavity, h_interior_px=h, frag_px=frag_px,
+                               size_prior=size_prior, area_rule=area_rule, dominant_spread=dominant_spread, flush=flush)
         else:
             g = watershed_split(m, h, neck_ratio)
             sc = None

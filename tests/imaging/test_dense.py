@@ -430,3 +430,43 @@ def test_flush_steps_hold_the_ellipse_count_at_75_percent():
         n, sc = _count(np.where(g > 0, 2, 1).astype(np.uint8))
         assert sc["flush"]["used"]
         assert abs(n - int(g.max())) <= 0.10 * int(g.max()), (seed, n, int(g.max()))
+
+
+def test_noisy_masks_need_markers_above_the_ridge_noise():
+    # crushed-stone polygons at 75 % with hand-labelling noise (edges moved by a smooth ~0.4 px field,
+    # pin holes; tests/imaging/indep.py), four small seeds held out from the bench's 1-8 and 15-22: the
+    # edge noise moves the distance transform's ridge, and with markers of 0.5 px dynamic a long stone
+    # breaks into several pieces; with the noisy-mask markers (0.75 px) the count is the truth's within
+    # 6 % summed over the seeds, where the 0.5 px markers over-count by more than 10 %
+    from indep import polygon_mosaic
+
+    err = {True: 0, False: 0}
+    n_true = 0
+    for seed in (9, 10, 11, 12):
+        g, mask, _ = polygon_mosaic(240, 240, 0.75, seed=seed, noise=True)
+        lab = np.where(mask > 0, 2, 1).astype(np.uint8)
+        n_true += int(g.max())
+        for nm in err:
+            gg, _, sc = separate_grains(lab, 0.1, noisy_markers=nm, return_scores=True)
+            err[nm] += abs(int(gg.max()) - int(g.max()))
+        mc = sc["mask_clean"]
+        assert mc["noisy"]["2"] and mc["h_marker_px"]["2"] == 0.5  # noisy_markers=False: the fine markers
+        _, _, sc = separate_grains(lab, 0.1, return_scores=True)
+        assert sc["mask_clean"]["noisy"]["2"] and sc["mask_clean"]["h_marker_px"]["2"] == 0.75
+        assert sc["mask_clean"]["holes_per_stone"]["2"] >= 0.2
+    assert err[False] > 0.10 * n_true, err
+    assert err[True] <= 0.06 * n_true, (err, n_true)
+
+
+def test_clean_masks_keep_the_fine_markers():
+    # the same packings without mask noise have no pin holes to fill: the markers stay at 0.5 px and
+    # every count is the one without the noisy-mask rule
+    from indep import polygon_mosaic
+
+    for seed in (9, 10):
+        g, mask, _ = polygon_mosaic(240, 240, 0.75, seed=seed, noise=False)
+        lab = np.where(mask > 0, 2, 1).astype(np.uint8)
+        gg, _, sc = separate_grains(lab, 0.1, return_scores=True)
+        assert not sc["mask_clean"]["noisy"]["2"] and sc["mask_clean"]["h_marker_px"]["2"] == 0.5
+        assert sc["mask_clean"]["holes_per_stone"]["2"] < 0.05
+        assert np.array_equal(gg, separate_grains(lab, 0.1, noisy_markers=False)[0])
