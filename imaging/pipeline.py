@@ -393,6 +393,12 @@ def process_image(image, *, pixel_mm=None, diameter_mm=None, disk_mm, labels=Fal
             seg["size_prior"]["why_not_by_notch"] = {PHASES[int(k)]: v for k, v in sp["why_not_by_notch"].items()}
     if gscores and isinstance(gscores.get("flush"), dict):  # imaging._flush: chord cuts and convex merges
         seg["flush"] = {k: gscores["flush"][k] for k in ("used", "mode", "n_chord_cuts", "n_convex_merges")}
+    if gscores and isinstance(gscores.get("mask_clean"), dict):  # imaging._clean, and the noisy-mask markers
+        mc = gscores["mask_clean"]
+        seg["mask_clean"] = {"n_holes_filled": int(mc.get("n_holes_filled", 0)), "n_specks": int(mc.get("n_specks", 0))}
+        for k in ("holes_per_stone", "noisy", "h_marker_px"):
+            if isinstance(mc.get(k), dict):
+                seg["mask_clean"][k] = {PHASES[int(ph)]: v for ph, v in mc[k].items()}
     # grains cut by the outline (slivers at the edge of a core): not "retained" grains for the disk check
     rim = outline.mask & ~(cv2.erode(outline.mask.astype(np.uint8), np.ones((3, 3), np.uint8),
                                      borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0)

@@ -456,6 +456,13 @@ def test_noisy_masks_need_markers_above_the_ridge_noise():
         assert sc["mask_clean"]["holes_per_stone"]["2"] >= 0.2
     assert err[False] > 0.10 * n_true, err
     assert err[True] <= 0.06 * n_true, (err, n_true)
+    # the pipeline's JSON says so (segmentation.mask_clean, per phase name)
+    from imaging import process_image
+
+    res = process_image(lab, labels=True, pixel_mm=0.1, disk_mm=0.2)
+    mc = res.summary()["segmentation"]["mask_clean"]
+    assert mc["noisy"] == {"aggregate": True} and mc["h_marker_px"] == {"aggregate": 0.75}
+    assert mc["n_holes_filled"] > 0
 
 
 def test_clean_masks_keep_the_fine_markers():
