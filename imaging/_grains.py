@@ -42,9 +42,9 @@ H_MARKER_PX = 0.5
 #: area, :func:`holes_per_stone`), where the size prior does not run: a regional maximum needs this
 #: dynamic. An edge moved by a smooth noise of a few tenths of a pixel moves the distance transform's
 #: ridge by as much, and along the long flat ridge of an elongated or rectangular stone that makes
-#: maxima of dynamic 0.5-1 px, each a piece; the concavity rule keeps their lines (they end on straight
+#: maxima of dynamic 0.5-1.5 px, each a piece; the concavity rule keeps their lines (they end on straight
 #: edges, 0.56-0.61 > CONCAVITY). Noisy polygon masks at 75 % (tests/imaging/indep.py, seeds 1-8): h 0.5
-#: +15.4 %, 0.75 +3.2 %, 1.0 -2.7 %, 1.5 -12.5 % mean; held-out seeds 15-22: +10.6 % -> -1.1 % at 0.75
+#: +15.4 %, 0.75 +3.2 %, 1.0 -2.7 %, 1.5 -12.5 % mean; held-out seeds 15-22: +10.4 % -> -1.1 % at 0.75
 #: (bench/imaging.py, docs/imaging.md "Noisy masks: the markers' dynamic")
 H_MARKER_NOISY_PX = 0.75
 #: a mask is taken as carrying labelling noise when clean_mask filled at least this many pin holes per
