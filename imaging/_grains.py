@@ -285,9 +285,10 @@ def separate_grains(labels, pixel_mm=None, *, h_px=H_PX, h_mm=H_MM, neck_ratio=N
             noisy = hps >= NOISY_HOLES_PER_STONE
             clean_info.setdefault("holes_per_stone", {})[str(ph)] = round(hps, 3)
             clean_info.setdefault("noisy", {})[str(ph)] = bool(noisy)
-            if noisy and noisy_markers and not size_prior:
+            if noisy and noisy_markers and not size_prior and method == "concavity":
                 h_marker = H_MARKER_NOISY_PX
-        clean_info.setdefault("h_marker_px", {})[str(ph)] = h_marker
+        # the markers' dynamic, where markers are used (the neck watershed below 70 % coverage has none)
+        clean_info.setdefault("h_marker_px", {})[str(ph)] = h_marker if method == "concavity" else None
         if method == "concavity":
             g, sc = split_mask(m, h_px=h_marker, concavity=concavity, h_interior_px=h, frag_px=frag_px,
                                size_prior=size_prior, area_rule=area_rule, dominant_spread=dominant_spread, flush=flush)

@@ -655,6 +655,8 @@ def run_model(tokens, conds, stats, secs, bnd, curves_csv, lab_by_id, summ, runn
 #: own, stopping once its mean signed displacement-at-peak error is within AGEING_TOL_PCT
 AGEING_RUNS = 4
 AGEING_TOL_PCT = 2.0
+#: the search's range of ln F (F 0.1 … 10)
+LN_F_BOUNDS = (math.log(0.1), math.log(10.0))
 
 
 def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner, a, run_row=None):
@@ -725,8 +727,8 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
     refused = []  # factors whose run was refused (e.g. a section's overlap limit), with the reason
     for _ in range(AGEING_RUNS if abs(g(r0)) > AGEING_TOL_PCT else 0):
         r = row_at(1, x, f"ageing transfer: lane 1 LTOA, F {math.exp(x):.3g}")
-        if g(r) is None:  # refused: step back half-way towards the nearest point that ran
-            refused.append({"factor": math.exp(x), "refused": r.get("refused")})
+        if g(r) is None:  # refused: step back half-way towards the point that ran with the smallest error
+            refused.append({"factor": math.exp(x), "refused": r.get("refused"), "ln_factor": x})
             x = 0.5 * (x + min(pts, key=lambda p: abs(p[1]))[0])
             continue
         pts.append((x, g(r), r))
@@ -741,9 +743,19 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
         if p2[1] == p1[1] or (p2[0] - p1[0]) * (p2[1] - p1[1]) > 0:
             break  # the ratio does not rise as the mortar softens here: no transfer factor to read
         x = p1[0] - p1[1] * (p2[0] - p1[0]) / (p2[1] - p1[1])
-        x = max(math.log(0.1), min(math.log(10.0), x))
+        x = max(LN_F_BOUNDS[0], min(LN_F_BOUNDS[1], x))
+        for rf in refused:  # never beyond a factor that was refused: half-way to it from the best point
+            best_x = min(pts, key=lambda p: abs(p[1]))[0]
+            if (rf["ln_factor"] - best_x) * (x - rf["ln_factor"]) >= 0:
+                x = 0.5 * (rf["ln_factor"] + best_x)
+        if any(abs(x - p[0]) < 1e-9 for p in pts):
+            break  # the secant asks for a point already run (at a bound): nothing more to learn
     best = min(pts, key=lambda p: abs(p[1]))
-    near = sorted(pts, key=lambda p: abs(p[0] - best[0]))[:2]
+    at_bound = abs(best[1]) > AGEING_TOL_PCT and any(abs(best[0] - b) < 1e-9 for b in LN_F_BOUNDS)
+    distinct = {}
+    for p in pts:
+        distinct.setdefault(round(p[0], 12), p)
+    near = sorted(distinct.values(), key=lambda p: abs(p[0] - best[0]))[:2]
     slope = ((near[1][1] - near[0][1]) / (near[1][0] - near[0][0])
              if len(near) == 2 and near[1][0] != near[0][0] else None)  # % of the ratio per unit of ln F
     se = abs(ratio_se(1, "displacement_at_peak") / slope) if slope else None
@@ -791,6 +803,7 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
                            "after": {q: rp.get(q) for q in AGE_KEYS}})
             ok = [x for x in pw if None not in x["ratio_error_pct"].values()]
             power = {"k": 1.0 + km1, "binder_ratio_lane1": math.exp(lr[1]), "held_out": pw,
+                     "lanes": [x["lane"] for x in ok],
                      "held_out_mean_abs_ratio_error_pct": {
                          q: (float(np.mean([abs(x["ratio_error_pct"][q]) for x in ok])) if len(ok) >= 2 else None)
                          for q in ("displacement_at_peak", "peak_load")}}
@@ -802,7 +815,7 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
             "meaning": "the LTOA mortar's Burgers stiffnesses and viscosities × F on top of the 20 h PAV binder's "
                        "(relaxation times kept, strength unchanged): mortar:ltoa with a = b = ln F per unit of ltoa, "
                        "c = 0; read on each lane's LTOA/STOA ratio (the same sections under both mortars)",
-            "factor": math.exp(best[0]), "ln_factor": best[0], "ln_factor_stderr": se, "z": z,
+            "factor": math.exp(best[0]), "ln_factor": best[0], "ln_factor_stderr": se, "z": z, "at_bound": at_bound,
             "stderr_note": "the lab ratio's standard error (replicates of both conditions) over the slope of the "
                            "ratio's error in ln F; the section's own scatter is not in it (a lower bound)",
             "fitted_on": {"lane": 1, "lab_ratio": {q: lab_ratio(1, q) for q in ("displacement_at_peak", "peak_load")},

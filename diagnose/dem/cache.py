@@ -82,6 +82,10 @@ RUN_MODULES = {"itt": ("diagnose.dem.runner", "diagnose.dem.protocol"),
                "dynmod": ("diagnose.dem.runner", "diagnose.dem.dynmod", "diagnose.dem.effects")}
 #: modules never followed: they draw pictures or write visualisation files, never a number of a run
 PICTURE_MODULES = ("asphalt_dem.plotting", "dem2d.plots", "dem3d.plots", "dem3d.vtk", "rheology.plots")
+#: the libraries whose version is part of the code version when the engine imports them (they compute the run;
+#: matplotlib, tqdm, threadpoolctl … only draw or report, and upgrading them must not discard a cache); numba brings
+#: llvmlite, its code generator, and the Python version is recorded too
+NUMERIC_LIBRARIES = ("numpy", "numba", "scipy")
 #: the escape hatch's environment variable (:func:`code_policy`)
 CODE_ENV = "ASPHALT_DEM_CACHE_CODE"
 
@@ -159,8 +163,8 @@ def _code(test):
         while todo:
             m = todo.pop()
             top = m.split(".")[0]
-            if top not in PROJECT_PACKAGES and top and top not in sys.stdlib_module_names and top != "diagnose":
-                libs.add(top)  # a library the engine imports (numpy, numba …): its version is part of the code
+            if top in NUMERIC_LIBRARIES:
+                libs.add(top)  # a numeric library the engine imports: its version is part of the code
             if m in seen or m in PICTURE_MODULES or top not in PROJECT_PACKAGES:
                 continue
             f = _module_file(m)
@@ -176,8 +180,11 @@ def _code(test):
         for m in RUN_MODULES[test]:
             f = _module_file(m)
             seen[m] = hashlib.sha256(f.read_bytes()).hexdigest() if f is not None else "missing"
+        if "numba" in libs:
+            libs.add("llvmlite")  # numba's code generator: within numba's allowed range it can change on its own
         for lib in libs:
             seen[f"lib:{lib}"] = _lib_version(lib)
+        seen["python"] = sys.version.split()[0]
         mods = sorted(seen.items())
         h = hashlib.sha256(f"{VERSION}|{test}".encode())
         for m, d in mods:

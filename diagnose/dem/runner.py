@@ -43,6 +43,9 @@ def execute(test_name, spec, params, settings):
 
     from .protocol import get_test
 
+    # the code that makes the run, fingerprinted before it runs (once per worker process): labelled after the run,
+    # a source edit landing during a worker's first run would have named old results by the new code
+    code = code_version(test_name)
     t0, c0 = _t.perf_counter(), _t.process_time()
     try:
         r = get_test(test_name, itt_options=settings.get("itt_options")).simulate(spec, params, settings)
@@ -55,7 +58,7 @@ def execute(test_name, spec, params, settings):
         r = {"status": "refused", "reason": f"floating-point error: {e}"}
     r["wall_s"] = _t.perf_counter() - t0
     r["cpu_s"] = _t.process_time() - c0  # the run's own CPU time: what it costs on an idle core
-    r["code_version"] = code_version(test_name)  # the code that made it, as this worker has it (the cache's key)
+    r["code_version"] = code  # the code that made it, as this worker has it (the cache's key)
     return r
 
 

@@ -239,6 +239,8 @@ def test_fingerprint_names_the_numerical_libraries():
 
     for test in ("itt", "dsr", "dynmod"):
         libs = dict(m for m in code_modules(test) if m[0].startswith("lib:"))
-        for name in ("numpy", "numba"):
+        for name in ("numpy", "numba", "llvmlite"):
             assert libs.get(f"lib:{name}") == f"{name}=={metadata.version(name)}", (test, libs)
-        assert not any(k[4:] in ("dask", "distributed") for k in libs)  # the scheduler is not the run's code
+        # the scheduler, the plots and the progress bar are not the run's code: upgrading them keeps the cache
+        assert not any(k[4:] in ("dask", "distributed", "matplotlib", "tqdm", "threadpoolctl") for k in libs), libs
+        assert dict(code_modules(test)).get("python")

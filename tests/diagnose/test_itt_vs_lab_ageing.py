@@ -149,3 +149,27 @@ def test_the_power_form_carries_lane_1s_factor_as_a_power_of_each_binders_stiffe
     const = at["held_out_mean_abs_ratio_error_pct"]["displacement_at_peak"]["after"]
     assert pf["held_out_mean_abs_ratio_error_pct"]["displacement_at_peak"] < 0.5 * const
     assert _run(ivl, step, run_row)["power_form"] is None  # no binder sweeps: no power form
+
+
+def test_a_factor_that_costs_the_peak_ratio_is_not_named(ivl):
+    # the displacement ratio is carried, but a softer mortar drops the peak far below the lab's on every lane
+    step, run_row, _ = _case((0.55, 0.55, 0.55, 0.55))
+
+    def peak_falls(lane, ln_f, what):
+        r = run_row(lane, ln_f, what)
+        r["peak_load_bias_pct"] = 30.0 * ln_f  # F 0.55 → −18 % of the peak
+        return r
+
+    at = _run(ivl, step, peak_falls)
+    hm = at["held_out_mean_abs_ratio_error_pct"]
+    assert at["z"] >= 2.0
+    assert hm["displacement_at_peak"]["before"] - hm["displacement_at_peak"]["after"] > 20.0
+    assert not at["named"]
+
+
+def test_a_factor_beyond_the_search_range_is_flagged_and_not_run_twice(ivl):
+    step, run_row, calls = _case((0.05, 0.05, 0.05, 0.05))
+    at = _run(ivl, step, run_row)
+    lane1 = [x for lane, x in calls if lane == 1]
+    assert at["at_bound"] and at["factor"] == pytest.approx(0.1)
+    assert len(lane1) == len({round(x, 9) for x in lane1})  # no F run twice
