@@ -476,6 +476,8 @@ def main(argv=None):
     ap.add_argument("--realistic-only", action="store_true",
                     help="only the realistic-image section (tests/imaging/realistic.py)")
     ap.add_argument("--realistic-seeds", type=int, default=3, help="seeds 1..N per realistic variant (default 3)")
+    ap.add_argument("--realistic-seed-start", type=int, default=1, metavar="S",
+                    help="first realistic seed (default 1): seeds S..S+N-1, e.g. 11 for held-out seeds 11-20")
     ap.add_argument("--realistic-pixel-mm", type=float, default=0.125,
                     help="pixel size of the realistic images (default 0.125 mm; e.g. 0.25 for a low-resolution scan)")
     ap.add_argument("--realistic-variants", default=None, metavar="NAMES",
@@ -489,7 +491,8 @@ def main(argv=None):
                          "default all: indep ellipses, synth.make_mosaic, indep polygons, indep polygons+noise")
     a = ap.parse_args(argv)
     if a.realistic_only:
-        rows = realistic(tuple(range(1, a.realistic_seeds + 1)), a.reference_tree, a.realistic_pixel_mm,
+        rows = realistic(tuple(range(a.realistic_seed_start, a.realistic_seed_start + a.realistic_seeds)),
+                         a.reference_tree, a.realistic_pixel_mm,
                          a.realistic_variants.split(",") if a.realistic_variants else None, a.realistic_gamma)
         if a.json:
             Path(a.json).write_text(json.dumps({"realistic": rows}, indent=2, default=float) + "\n")
@@ -522,7 +525,7 @@ def main(argv=None):
     if a.speed_only:
         return 0 if rows[0]["cpu_s"] < 5 else 1
     ok, acc, hard_rows, hard_ok = _synthetic(a, table_only=True)
-    real_rows = realistic(tuple(range(1, a.realistic_seeds + 1)), a.reference_tree)
+    real_rows = realistic(tuple(range(a.realistic_seed_start, a.realistic_seed_start + a.realistic_seeds)), a.reference_tree)
     dense_rows, dense_ok = dense(tuple(range(a.dense_seed_start, a.dense_seed_start + a.dense_seeds)), a.reference_tree)
     print(f"\nhard photos: {'all targets met' if hard_ok else 'SOME TARGETS MISSED'}; dense packings: "
           f"{'all targets met' if dense_ok else 'SOME TARGETS MISSED'}")

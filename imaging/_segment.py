@@ -95,13 +95,28 @@ class SegmentParams:
     off_tone_contrast: float = 0.72  # ... a region whose median is above this share of the mortar's just outside
     #                                  it is a darker patch of the mortar, not a stone (medians compared, no step
     #                                  test: an isolated black stone at 0.74-0.77 of the mortar is lost too); 0 off
+    off_tone_isolated_contrast: float = 0.78  # ... but a region ringed by mortar (at most off_tone_isolated_share
+    #                                  of its outline within 3 px of a stone) is a stone up to this share
+    #                                  (the dark mortar patches lie between stones); <= off_tone_contrast: off
+    off_tone_isolated_share: float = 0.15
+    off_tone_isolated_step: float = 0.15  # ... and has a step edge (mean gradient at its outline / contrast; 0 off)
     off_tone_local_edge: object = True  # ... their edges re-decided like the others' (local_edge), on the
     #                                  grey level (True) or its 3x3 median ('median'); False: kept as found
     sand_bump_mm: float = 0.6     # sand grains stuck to a stone — bumps that an opening of this radius (the largest
-    #                               sand grain's) takes off, at least 2 sand_bump_width_px wide, of their own tone —
-    #                               are mortar (imaging._segment._drop_sand_bumps); 0 off
-    sand_bump_width_px: float = 2.0
+    #                               sand grain's) takes off, still there after an erosion by sand_bump_width_mm
+    #                               (at least 1 px), of their own tone — are mortar (_drop_sand_bumps); 0 off
+    sand_bump_width_mm: float = 0.25  # (2 px at 0.125 mm/px, 1 px from 0.167 mm/px: both in mm, the step acts at
+    #                                  every pixel size where the opening's radius is at least 1.5 px)
     sand_bump_tone: float = 0.3   # ... their median differs from the stone's by this share of its contrast to the mortar
+    dull_ratio: float = 1.25      # dull stones (a little lighter than the mortar) whose textured pixels the seeds
+    #                               catch only in pieces: regions above this x the mortar level, not within
+    #                               dull_gap_px of a stone found, that hold a disc of dull_open_mm (a sand grain's
+    #                               radius is at most 0.6 mm), measure dull_mm2 and whose median is at least
+    #                               dull_contrast x the mortar's just outside (imaging._segment._dull_stones); 0 off
+    dull_open_mm: float = 0.5
+    dull_mm2: float = 3.0
+    dull_contrast: float = 1.15
+    dull_gap_px: float = 2.0
     off_tone_min_level: float = 0.3  # ... whose median is above this (darker regions are voids), unless the
     #                                  image's voids are dark on the other side (a scan: dark_voids found)
     local_edge: bool = True       # each stone edge pixel re-decided at the half-way level of its *local* ramp:
@@ -114,6 +129,62 @@ class SegmentParams:
     #                               below the void level); 0 off. Not where the voids are a scan's black holes
     size_prior: object = "auto"   # dense packings: split merged-looking pieces by the typical stone area
     #                               (imaging._dense); 'auto': where the stones cover >= 83 %, True, False
+
+    def __post_init__(self):
+        _validate_params(self)
+
+
+#: (low, high) bounds of the numeric SegmentParams fields, both inclusive; None: unbounded. Shares and
+#: ratios of the mortar level lie in [0, 1] (0 turns the off-able steps off), lengths and areas >= 0
+_BOUNDS = {
+    "void_ratio": (1e-6, 1.0), "film_ratio": (1e-6, 1.0), "dip_ratio": (1e-6, 1.0), "ring_dark_fraction": (0.0, 1.0),
+    "edge_frac": (1e-6, 1.0), "seed_frac": (0.0, 1.0), "neck_ratio": (1e-6, 1.0), "dark_void_ratio": (1e-6, 1.0),
+    "dark_void_shape": (0.0, 1.0), "off_tone_ratio": (1e-6, 1.0), "off_tone_contrast": (0.0, 1.0),
+    "off_tone_isolated_contrast": (0.0, 1.0), "off_tone_isolated_share": (0.0, 1.0), "off_tone_min_level": (0.0, 1.0),
+    "void_in_stone": (0.0, 1.0), "concavity": (0.0, None), "edge_cut": (0.0, None), "tone_z": (0.0, None),
+    "sand_bump_tone": (0.0, None), "off_tone_isolated_step": (0.0, None), "off_tone_halo_px": (0.0, None),
+    "dull_contrast": (1.0, None),
+}
+_NON_NEGATIVE = ("open_mm", "hole_mm2", "min_stone_mm2", "min_void_mm2", "ring_mm", "film_max_mm", "edge_px",
+                 "grow_mm", "off_tone_mm2", "off_tone_open_mm", "off_tone_median_mm", "off_tone_regrow_mm",
+                 "sand_bump_mm", "sand_bump_width_mm", "local_edge_sigma_px", "local_edge_band_px", "dull_open_mm",
+                 "dull_mm2", "dull_gap_px")
+
+
+def _validate_params(p):
+    """InputError naming the SegmentParams field and its allowed values (checked when one is made)."""
+    def bad(name, why, fix):
+        raise InputError(f"SegmentParams.{name} = {getattr(p, name)!r}: {why}", field=f"SegmentParams.{name}", fix=fix)
+
+    for name, (lo, hi) in _BOUNDS.items():
+        v = getattr(p, name)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+            bad(name, "not a finite number", "give a number")
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            bad(name, "out of range", f"give a value in [{lo:g}, {'inf' if hi is None else f'{hi:g}'}]")
+    for name in _NON_NEGATIVE:
+        v = getattr(p, name)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
+            bad(name, "not a length/area >= 0", "give a finite number >= 0 (0 turns the step off where it can be)")
+    for name in ("median_px", "edge_band_px"):
+        v = getattr(p, name)
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+            bad(name, "not a pixel count", "give an integer >= 0")
+    if not (p.dull_ratio == 0 or (np.isfinite(p.dull_ratio) and p.dull_ratio > 1.0)):
+        bad("dull_ratio", "a dull stone is lighter than the mortar", "give 0 (off) or a ratio above 1")
+    if p.separation not in ("auto", "concavity", "neck"):
+        bad("separation", "unknown method", "use auto, concavity or neck")
+    if not (p.size_prior == "auto" or isinstance(p.size_prior, bool)):
+        bad("size_prior", "not auto, True or False", "use 'auto', True or False")
+    if not (p.off_tone_local_edge == "median" or isinstance(p.off_tone_local_edge, bool)):
+        bad("off_tone_local_edge", "not True, False or 'median'", "use True, False or 'median'")
+    for name in ("refine_edges", "tone_split", "dark_voids", "dark_void_tone", "off_tone", "local_edge"):
+        if not isinstance(getattr(p, name), (bool, np.bool_)):
+            bad(name, "not a bool", "use True or False")
+    c = p.local_edge_conf_px
+    if (not isinstance(c, (tuple, list)) or len(c) != 2 or not all(np.isfinite(x) for x in c)
+            or not 0 <= c[0] < c[1]):
+        bad("local_edge_conf_px", "not a (near, far) pair 0 <= near < far", "give e.g. (2.0, 4.0)")
 
 
 @njit()
@@ -502,11 +573,12 @@ def _dark_voids(raw, g, mask, stone, t_agg, pixel_mm, p, other_voids=None):
     return void
 
 
-def _drop_sand_bumps(stone, g, r_px, mask, p, keep=None):
+def _drop_sand_bumps(stone, g, r_px, mask, p, keep=None, pixel_mm=None):
     """Sand grains stuck to a stone's outline: what an opening of radius ``r_px`` (the largest sand
     grain's) takes off a stone is its corners (thin wedges: a crushed stone's angles are mostly obtuse)
     and the grains stuck to it (round bumps). A bump — a piece of that residue that still has pixels
-    after a further erosion by ``sand_bump_width_px``, at most the area of a disc of 1.3 ``r_px``, not
+    after a further erosion by ``sand_bump_width_mm`` (at least 1 px; ``pixel_mm`` defaults to
+    ``sand_bump_mm / r_px``), at most the area of a disc of 1.3 ``r_px``, not
     at the outline's rim, beside the opened stone, whose median differs from that of the opened stone's
     pixels within 4 px of it by more than ``sand_bump_tone`` x that stone's contrast to the mortar (a
     grain has its own tone; where two stones of different tone touch, the other's body lies within the
@@ -514,6 +586,8 @@ def _drop_sand_bumps(stone, g, r_px, mask, p, keep=None):
     stone's. Pieces that the opening removes whole (a small or narrow stone) stay."""
     if r_px < 1.5:
         return stone
+    if pixel_mm is None:
+        pixel_mm = p.sand_bump_mm / r_px
     su = stone.astype(np.uint8)
     opened = cv2.morphologyEx(su, cv2.MORPH_OPEN, _disk(r_px)) > 0
     res = stone & ~opened
@@ -523,7 +597,7 @@ def _drop_sand_bumps(stone, g, r_px, mask, p, keep=None):
     if n <= 1:
         return stone
     ok = st[:, cv2.CC_STAT_AREA] <= 1.3 ** 2 * np.pi * r_px * r_px
-    w = int(p.sand_bump_width_px)
+    w = max(1, int(round(p.sand_bump_width_mm / pixel_mm))) if p.sand_bump_width_mm > 0 else 0
     if w > 0:
         thick = np.zeros(n, bool)
         thick[np.unique(lab[cv2.erode(res.astype(np.uint8), _disk(w)) > 0])] = True
@@ -547,8 +621,9 @@ def _drop_sand_bumps(stone, g, r_px, mask, p, keep=None):
         # the stone pixels beside it (two steps) that are closer to its tone than to the stone's
         bl = np.where(ok[lab], lab, 0).astype(np.int32)
         r_med = np.nan_to_num(r_med, nan=1.0)
+        into = stone & (bl == 0) if keep is None else stone & (bl == 0) & ~keep  # an off-tone stone is no bump's
         for _ in range(2):
-            grown = _grow_labels(bl, stone & (bl == 0), 1)
+            grown = _grow_labels(bl, into & (bl == 0), 1)
             new = (grown > 0) & (bl == 0)
             if not new.any():
                 break
@@ -625,13 +700,62 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
         ring_med = label_medians(g, np.where(ring, near, 0), n - 1, 0.0, 3.0)
         n_ring = np.bincount(near[ring], minlength=n)
         rm = np.nan_to_num(ring_med, nan=0.0)
-        faint = (n_ring >= 10) & (rm > 0) & (np.nan_to_num(med, nan=0.0) > p.off_tone_contrast * rm)
+        ratio = np.nan_to_num(med, nan=0.0) / np.maximum(rm, 1e-6)
+        faint = (n_ring >= 10) & (rm > 0) & (ratio > p.off_tone_contrast)
+        if p.off_tone_isolated_contrast > p.off_tone_contrast and not voids_elsewhere and faint.any():
+            # the dark mortar patches are necks between stones (a void's rim beside them): their outline
+            # runs along the stones; an isolated black stone of low contrast is ringed by mortar. A
+            # region at most off_tone_isolated_share of whose outline lies within 3 px of a stone keeps
+            # up to off_tone_isolated_contrast
+            reg = lab > 0
+            bnd = reg & ~(cv2.erode(reg.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+            by_stone = bnd & (cv2.dilate(stone.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0)
+            n_b = np.bincount(lab[bnd], minlength=n)
+            n_bs = np.bincount(lab[by_stone], minlength=n)
+            lone = faint & (n_bs <= p.off_tone_isolated_share * n_b) & (ratio <= p.off_tone_isolated_contrast)
+            if p.off_tone_isolated_step > 0 and lone.any():
+                # ... with a step edge of its own: the mean gradient within a pixel of its outline at least
+                # off_tone_isolated_step x its contrast to the ring (a step blurred by 1 px: 0.18; the
+                # realistic photos' rescued black stones 0.26-0.50; a smooth dip of the mortar's tone or a
+                # lighting fall-off, 0.11-0.13 for a Gaussian dip of sigma 12 px)
+                sel = cv2.dilate((bnd & lone[lab]).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+                gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3)
+                gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3)
+                gm = np.sqrt(gx * gx + gy * gy) / 8.0
+                _, near_l = nearest_label(np.where(lone[lab], lab, 0))
+                n_e = np.bincount(near_l[sel], minlength=n)
+                s_e = np.bincount(near_l[sel], weights=gm[sel], minlength=n)
+                step = s_e / np.maximum(n_e, 1) / np.maximum(rm - np.nan_to_num(med, nan=0.0), 1e-3)
+                lone &= step >= p.off_tone_isolated_step
+            faint &= ~lone
         keep &= ~faint
     out = keep[lab]
     if out.any():
         # close the pinholes the threshold left (a sparkle, a mineral grain) inside each region
         out = _fill_small_holes(out, p.hole_mm2 / pixel_mm ** 2, mask)
     return out, int(np.count_nonzero(keep))
+
+
+def _dull_stones(g, mask, stone, void, pixel_mm, p):
+    """Stones a little lighter than the mortar (stones-bright scale ``g``, mortar 1) that the seed
+    threshold catches only in pieces (their texture dips below it; each piece is then too small to keep):
+    the mirror image of :func:`_off_tone_stones`, run on ``1 / g`` — regions above ``dull_ratio`` (after
+    the 0.6 mm majority filter), not within ``dull_gap_px`` of a stone already found (its blurred rim),
+    that survive an opening of ``dull_open_mm`` (sand grains, whose radius is at most 0.6 mm, and the
+    lighter patches of the mortar's texture do not), regrown into those pixels, of at least
+    ``dull_mm2``, whose median is at least ``dull_contrast`` x that of the mortar 1.5-5 px outside them.
+    No halo test (a dull stone may touch a bright one), no isolation rescue. Returns (mask, count)."""
+    from dataclasses import replace
+
+    q = replace(p, off_tone_ratio=1.0 / p.dull_ratio, off_tone_open_mm=p.dull_open_mm, off_tone_mm2=p.dull_mm2,
+                off_tone_halo_px=0.0, off_tone_contrast=1.0 / p.dull_contrast, off_tone_isolated_contrast=0.0,
+                off_tone_min_level=0.0)
+    excl = stone
+    if p.dull_gap_px > 0:
+        excl = cv2.dilate(stone.astype(np.uint8), _disk(p.dull_gap_px)) > 0
+    inv = (1.0 / np.maximum(g, 1e-3)).astype(np.float32)
+    out, n = _off_tone_stones(inv, mask, excl, void, pixel_mm, q, voids_elsewhere=True)
+    return out & ~void & ~stone, n
 
 
 def _local_edges(g, stone, mortar, mask, p, frozen=None):
@@ -896,6 +1020,11 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
         if off[1]:
             stone = stone | off[0]
             void &= ~off[0]
+    if p.dull_ratio > 0:
+        dull = _dull_stones(g, mask, stone, void, pixel_mm, p)
+        info["n_dull_stones"] = int(dull[1])
+        if dull[1]:
+            stone = stone | dull[0]
     if p.local_edge:
         frozen = cv2.dilate(void.astype(np.uint8), _disk(2)) > 0
         if off is not None and off[1]:
@@ -919,7 +1048,8 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
             stone = stone | inner[0]
             void &= ~inner[0]
     if p.sand_bump_mm > 0:
-        stone = _drop_sand_bumps(stone, g0, p.sand_bump_mm / pixel_mm, mask, p, keep=None if off is None else off[0])
+        stone = _drop_sand_bumps(stone, g0, p.sand_bump_mm / pixel_mm, mask, p, keep=None if off is None else off[0],
+                                 pixel_mm=pixel_mm)
     # a piece smaller than the smallest stone kept, touching another stone, is a fragment of it
     frag_px = max(30, p.min_stone_mm2 / pixel_mm ** 2)
     scores = {}
@@ -959,8 +1089,12 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
                                    rule=sep, concavity=p.concavity, scores=scores, size_prior=prior,
                                    area_rule=area_rule)
         else:
-            grains, _, sc = separate_grains(np.where(stone, 2, 0).astype(np.uint8), pixel_mm, method=sep,
-                                            concavity=p.concavity, return_scores=True)
+            # the mortar (1) inside the specimen, so that separate_grains reads the stones' true coverage
+            # (a stone-only image reads 1: the dense-packing rules would run on every photo) and the
+            # size prior follows p.size_prior as on the tone-split path
+            grains, _, sc = separate_grains(np.where(stone, 2, np.where(mask, 1, 0)).astype(np.uint8), pixel_mm,
+                                            method=sep, concavity=p.concavity, return_scores=True,
+                                            size_prior=prior, area_rule=area_rule)
             scores.update(sc)
     n = int(grains.max())
     allowed = mask & ~stone & ~void
