@@ -108,16 +108,19 @@ def test_dull_textured_stone_is_found_and_sand_of_its_tone_is_not():
 
 
 def test_dull_step_opening_keeps_the_sand_out():
-    # the opening (0.5 mm) is what keeps sand grains of the dull tone (radius <= 0.6 mm) out
+    # sand grains of the dull tone: single grains of the largest size (radius 4.5 px = 0.56 mm, 1 mm2) are
+    # below dull_mm2; a chain of ten touching grains (radius 3 px = 0.375 mm, about 4 mm2 in all) is large
+    # enough but narrower than the 0.5 mm (4 px) opening, which takes it
     size = (160, 160)
-    g = np.ones(size, np.float32)
     sand = np.zeros(size, np.uint8)
-    for x, y in [(40, 40), (48, 44), (120, 40), (40, 120), (120, 120), (128, 126)]:  # singles and pairs
+    for x, y in [(40, 120), (120, 120), (120, 40)]:
         cv2.circle(sand, (x, y), 4, 1, -1)
+    for k in range(10):
+        cv2.circle(sand, (20 + 5 * k, 40), 3, 1, -1)
     g = _finish(np.where(sand > 0, 1.4, 1.0))
     none = np.zeros(size, bool)
     assert _dull_stones(g, np.ones(size, bool), none, none, PX, SegmentParams())[1] == 0
-    assert _dull_stones(g, np.ones(size, bool), none, none, PX, SegmentParams(dull_open_mm=0.2, dull_mm2=0.5))[1] > 0
+    assert _dull_stones(g, np.ones(size, bool), none, none, PX, SegmentParams(dull_open_mm=0.2))[1] >= 1
 
 
 @pytest.mark.parametrize("kw, field", [
@@ -166,7 +169,7 @@ def test_sand_bump_regrowth_leaves_an_off_tone_stone_alone():
     cv2.circle(grain, (84, 60), 4, 1, -1)
     grain &= 1 - sq
     black = np.zeros(size, np.uint8)
-    black[45:75, 89:119] = 1
+    black[62:92, 86:116] = 1          # its corner against the grain, its body away from it
     black &= 1 - grain
     stone = (sq | grain | black) > 0
     g = np.where(sq > 0, 3.0, np.where(grain > 0, 1.8, np.where(black > 0, 0.5, 1.0))).astype(np.float32)
@@ -180,5 +183,10 @@ def test_tone_split_off_reads_the_stones_coverage():
     # tone_split=False separates the stones with separate_grains on a label image; main gave it the
     # stones alone, which reads coverage 1: the size prior ran on a photo whose stones cover a third
     img, mask, _, _ = _dull_scene()
+    from imaging._flush import FLUSH_COVERAGE
+
     _, info = segment(img, PX, mask, aggregate_tone="light", params=SegmentParams(tone_split=False, separation="concavity"))
     assert info["grain_scores"]["size_prior"]["used"] is False
+    # separate_grains' own coverage rules see the stones' share (about 0.1 here, below FLUSH_COVERAGE):
+    # the flush-contact steps run as on a mask of that coverage (a coverage of 1 turned them off)
+    assert FLUSH_COVERAGE > 0.2 and info["grain_scores"]["flush"]["used"] is True
