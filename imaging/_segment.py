@@ -117,6 +117,9 @@ class SegmentParams:
     dull_mm2: float = 3.0
     dull_contrast: float = 1.15
     dull_gap_px: float = 2.0
+    dull_ref_split: float = 1.65  # ... dull_ratio and dull_contrast hold where the stone/mortar Otsu split t is at most
+    #                               this; on an image of more contrast (a gamma, a steeper tone curve) both are
+    #                               raised to the power log t / log dull_ref_split (0: never)
     off_tone_min_level: float = 0.3  # ... whose median is above this (darker regions are voids), unless the
     #                                  image's voids are dark on the other side (a scan: dark_voids found)
     local_edge: bool = True       # each stone edge pixel re-decided at the half-way level of its *local* ramp:
@@ -143,7 +146,7 @@ _BOUNDS = {
     "off_tone_isolated_contrast": (0.0, 1.0), "off_tone_isolated_share": (0.0, 1.0), "off_tone_min_level": (0.0, 1.0),
     "void_in_stone": (0.0, 1.0), "concavity": (0.0, None), "edge_cut": (0.0, None), "tone_z": (0.0, None),
     "sand_bump_tone": (0.0, None), "off_tone_isolated_step": (0.0, None), "off_tone_halo_px": (0.0, None),
-    "dull_contrast": (1.0, None),
+    "dull_contrast": (1.0, None), "dull_ref_split": (0.0, None),
 }
 _NON_NEGATIVE = ("open_mm", "hole_mm2", "min_stone_mm2", "min_void_mm2", "ring_mm", "film_max_mm", "edge_px",
                  "grow_mm", "off_tone_mm2", "off_tone_open_mm", "off_tone_median_mm", "off_tone_regrow_mm",
@@ -736,19 +739,26 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
     return out, int(np.count_nonzero(keep))
 
 
-def _dull_stones(g, mask, stone, void, pixel_mm, p):
+def _dull_stones(g, mask, stone, void, pixel_mm, p, t_agg=None):
     """Stones a little lighter than the mortar (stones-bright scale ``g``, mortar 1) that the seed
     threshold catches only in pieces (their texture dips below it; each piece is then too small to keep):
     the mirror image of :func:`_off_tone_stones`, run on ``1 / g`` — regions above ``dull_ratio`` (after
     the 0.6 mm majority filter), not within ``dull_gap_px`` of a stone already found (its blurred rim),
     that survive an opening of ``dull_open_mm`` (sand grains, whose radius is at most 0.6 mm, and the
     lighter patches of the mortar's texture do not), regrown into those pixels, of at least
-    ``dull_mm2``, whose median is at least ``dull_contrast`` x that of the mortar 1.5-5 px outside them.
-    No halo test (a dull stone may touch a bright one), no isolation rescue. Returns (mask, count)."""
+    ``dull_mm2``, whose median is at least ``dull_contrast`` x that of the mortar 1.5-5 px outside them;
+    where the stone/mortar split ``t_agg`` exceeds ``dull_ref_split`` both levels are raised to the power
+    log t_agg / log dull_ref_split (a gamma of 1.8 raises every ratio to the mortar to that power). No halo
+    test (a dull stone may touch a bright one), no isolation rescue. Returns (mask, count)."""
     from dataclasses import replace
 
-    q = replace(p, off_tone_ratio=1.0 / p.dull_ratio, off_tone_open_mm=p.dull_open_mm, off_tone_mm2=p.dull_mm2,
-                off_tone_halo_px=0.0, off_tone_contrast=1.0 / p.dull_contrast, off_tone_isolated_contrast=0.0,
+    k = 1.0
+    if t_agg is not None and p.dull_ref_split > 1.0 and t_agg > p.dull_ref_split:
+        # the levels are ratios to the mortar: a gamma or a steeper tone curve raises every ratio (the mortar's
+        # lighter patches, the sand) to a power, and the stone/mortar split with them
+        k = float(np.log(t_agg) / np.log(p.dull_ref_split))
+    q = replace(p, off_tone_ratio=p.dull_ratio ** -k, off_tone_open_mm=p.dull_open_mm, off_tone_mm2=p.dull_mm2,
+                off_tone_halo_px=0.0, off_tone_contrast=p.dull_contrast ** -k, off_tone_isolated_contrast=0.0,
                 off_tone_min_level=0.0)
     excl = stone
     if p.dull_gap_px > 0:
@@ -1021,7 +1031,7 @@ def segment(image, pixel_mm, mask, *, aggregate_tone="auto", rap_mask=None, para
             stone = stone | off[0]
             void &= ~off[0]
     if p.dull_ratio > 0:
-        dull = _dull_stones(g, mask, stone, void, pixel_mm, p)
+        dull = _dull_stones(g, mask, stone, void, pixel_mm, p, t_agg=t_agg)
         info["n_dull_stones"] = int(dull[1])
         if dull[1]:
             stone = stone | dull[0]

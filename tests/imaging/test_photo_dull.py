@@ -190,3 +190,25 @@ def test_tone_split_off_reads_the_stones_coverage():
     # separate_grains' own coverage rules see the stones' share (about 0.1 here, below FLUSH_COVERAGE):
     # the flush-contact steps run as on a mask of that coverage (a coverage of 1 turned them off)
     assert FLUSH_COVERAGE > 0.2 and info["grain_scores"]["flush"]["used"] is True
+
+
+def test_dull_levels_follow_the_images_contrast():
+    # a lighter patch of the mortar (1.18 x its level, 8 mm2, a step edge) is no dull stone; raise the
+    # photo's grey levels to the power 1.8 (a tone curve) and it is 1.35 x the mortar, above the fixed
+    # dull_ratio 1.25 — but the stone/mortar split rose with it, and so do the dull levels
+    # (dull_ref_split). With the levels fixed (dull_ref_split=0, main's form of the rule) it is taken
+    size = (240, 240)
+    img = np.full(size, 0.20, np.float32)
+    bright = np.zeros(size, bool)
+    for cx, cy in [(45, 45), (120, 40), (195, 45), (45, 195), (120, 200), (195, 195)]:
+        bright |= _hexagon(cx, cy, 20, size)
+    patch = _hexagon(120, 120, 17, size)
+    img = np.where(bright, 0.60, np.where(patch, 0.20 * 1.18, img))
+    img = cv2.GaussianBlur(img, (0, 0), 1.0) + np.random.default_rng(1).normal(0, 0.004, size).astype(np.float32)
+    mask = np.ones(size, bool)
+    for gamma in (1.0, 1.8):
+        lab, _ = segment(np.clip(img, 0, 1) ** gamma, PX, mask, aggregate_tone="light")
+        assert np.isin(lab, (2, 3))[patch].mean() < 0.1, gamma
+        assert np.isin(lab, (2, 3))[bright].mean() > 0.9
+    lab, _ = segment(np.clip(img, 0, 1) ** 1.8, PX, mask, aggregate_tone="light", params=SegmentParams(dull_ref_split=0))
+    assert np.isin(lab, (2, 3))[patch].mean() > 0.5
