@@ -21,7 +21,8 @@ Steps (each a function below; sizes in millimetres, converted with the pixel siz
 5. **Clean up** with morphology in mm: an opening of ``open_mm`` removes sand specks from the stone
    mask, holes in stones smaller than ``hole_mm2`` are filled, stone pieces under ``min_stone_mm2``
    are dropped unless cut by the outline. Stones darker than the mortar (off-tone) are large compact
-   dark regions clearly darker than the mortar just around them (:func:`_off_tone_stones`); every stone edge is put at the
+   dark regions clearly darker than the mortar just around them (:func:`_off_tone_stones`), dull stones a little
+   lighter than it that the seeds missed the same way on ``1 / g`` (:func:`_dull_stones`); every stone edge is put at the
    half-way level of its local ramp (:func:`_local_edges`); sand grains stuck to a stone's outline,
    of their own tone, go back to the mortar (:func:`_drop_sand_bumps`).
 6. **Split** touching stones (:func:`imaging._grains.split_by_tone`: distance-transform saddles, and a
