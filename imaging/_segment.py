@@ -37,9 +37,11 @@ Steps (each a function below; sizes in millimetres, converted with the pixel siz
 """
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, asdict
 
 import cv2
+
 import numpy as np
 
 from asphalt_dem.errors import InputError
@@ -49,6 +51,9 @@ from ._io import to_grey
 
 TONES = ("auto", "light", "dark")
 
+
+#: the pixel size (mm) at which off_tone_isolated_step was set (the realistic photos' 0.125 mm/px)
+ISOLATED_STEP_REF_MM = 0.125
 
 @dataclass
 class SegmentParams:
@@ -162,20 +167,22 @@ def _validate_params(p):
 
     for name, (lo, hi) in _BOUNDS.items():
         v = getattr(p, name)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not np.isfinite(v):
             bad(name, "not a finite number", "give a number")
         if (lo is not None and v < lo) or (hi is not None and v > hi):
             bad(name, "out of range", f"give a value in [{lo:g}, {'inf' if hi is None else f'{hi:g}'}]")
     for name in _NON_NEGATIVE:
         v = getattr(p, name)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not np.isfinite(v) or v < 0:
             bad(name, "not a length/area >= 0", "give a finite number >= 0 (0 turns the step off where it can be)")
     for name in ("median_px", "edge_band_px"):
         v = getattr(p, name)
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
             bad(name, "not a pixel count", "give an integer >= 0")
-    if not (p.dull_ratio == 0 or (np.isfinite(p.dull_ratio) and p.dull_ratio > 1.0)):
-        bad("dull_ratio", "a dull stone is lighter than the mortar", "give 0 (off) or a ratio above 1")
+    if not (p.dull_ratio == 0 or (np.isfinite(p.dull_ratio) and 1.0 < p.dull_ratio <= 10.0)):
+        bad("dull_ratio", "a dull stone is a little lighter than the mortar", "give 0 (off) or a ratio in (1, 10]")
+    if not p.local_edge_sigma_px > 0:
+        bad("local_edge_sigma_px", "the local edge's smoothing must be positive", "give a value > 0 (e.g. 1.0)")
     if p.separation not in ("auto", "concavity", "neck"):
         bad("separation", "unknown method", "use auto, concavity or neck")
     if not (p.size_prior == "auto" or isinstance(p.size_prior, bool)):
@@ -186,7 +193,8 @@ def _validate_params(p):
         if not isinstance(getattr(p, name), (bool, np.bool_)):
             bad(name, "not a bool", "use True or False")
     c = p.local_edge_conf_px
-    if (not isinstance(c, (tuple, list)) or len(c) != 2 or not all(np.isfinite(x) for x in c)
+    if (not isinstance(c, (tuple, list)) or len(c) != 2
+            or not all(isinstance(x, numbers.Real) and not isinstance(x, bool) and np.isfinite(x) for x in c)
             or not 0 <= c[0] < c[1]):
         bad("local_edge_conf_px", "not a (near, far) pair 0 <= near < far", "give e.g. (2.0, 4.0)")
 
@@ -713,7 +721,11 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
             # up to off_tone_isolated_contrast
             reg = lab > 0
             bnd = reg & ~(cv2.erode(reg.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
-            by_stone = bnd & (cv2.dilate(stone.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0)
+            # not mortar beside the outline: a stone, a void (a void's dark rim is mortar) or the specimen's own
+            # edge (g is set to 1 outside it, a false step): within 3 px of any of them the outline is not
+            # "ringed by mortar", and the step below is read away from voids and the edge
+            other = stone | void | ~mask
+            by_stone = bnd & (cv2.dilate(other.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0)
             n_b = np.bincount(lab[bnd], minlength=n)
             n_bs = np.bincount(lab[by_stone], minlength=n)
             lone = faint & (n_bs <= p.off_tone_isolated_share * n_b) & (ratio <= p.off_tone_isolated_contrast)
@@ -723,6 +735,7 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
                 # realistic photos' rescued black stones 0.26-0.50; a smooth dip of the mortar's tone or a
                 # lighting fall-off, 0.11-0.13 for a Gaussian dip of sigma 12 px)
                 sel = cv2.dilate((bnd & lone[lab]).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+                sel &= ~(cv2.dilate((void | ~mask).astype(np.uint8), np.ones((5, 5), np.uint8)) > 0)
                 gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3)
                 gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3)
                 gm = np.sqrt(gx * gx + gy * gy) / 8.0
@@ -730,7 +743,10 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
                 n_e = np.bincount(near_l[sel], minlength=n)
                 s_e = np.bincount(near_l[sel], weights=gm[sel], minlength=n)
                 step = s_e / np.maximum(n_e, 1) / np.maximum(rm - np.nan_to_num(med, nan=0.0), 1e-3)
-                lone &= step >= p.off_tone_isolated_step
+                # the step is per pixel: a stone's edge is blurred over about a pixel whatever the pixel size, a
+                # dip of the mortar's tone has a size in mm, so its per-pixel step grows with the pixel; above
+                # ISOLATED_STEP_REF_MM per pixel the threshold grows with it (the rule rescues fewer stones there)
+                lone &= step >= p.off_tone_isolated_step * max(1.0, pixel_mm / ISOLATED_STEP_REF_MM)
             faint &= ~lone
         keep &= ~faint
     out = keep[lab]

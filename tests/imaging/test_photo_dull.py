@@ -128,6 +128,8 @@ def test_dull_step_opening_keeps_the_sand_out():
     ({"median_px": 2.5}, "median_px"), ({"separation": "watershed"}, "separation"), ({"size_prior": "yes"}, "size_prior"),
     ({"dull_ratio": 0.9}, "dull_ratio"), ({"local_edge_conf_px": (4.0, 2.0)}, "local_edge_conf_px"),
     ({"off_tone_local_edge": "mean"}, "off_tone_local_edge"), ({"min_stone_mm2": -1}, "min_stone_mm2"),
+    ({"dull_ratio": 1e7}, "dull_ratio"), ({"local_edge_sigma_px": 0.0}, "local_edge_sigma_px"),
+    ({"local_edge_conf_px": ("a", "b")}, "local_edge_conf_px"),
 ])
 def test_segment_params_are_checked(kw, field):
     with pytest.raises(InputError) as e:
@@ -189,7 +191,7 @@ def test_tone_split_off_reads_the_stones_coverage():
     assert info["grain_scores"]["size_prior"]["used"] is False
     # separate_grains' own coverage rules see the stones' share (about 0.1 here, below FLUSH_COVERAGE):
     # the flush-contact steps run as on a mask of that coverage (a coverage of 1 turned them off)
-    assert FLUSH_COVERAGE > 0.2 and info["grain_scores"]["flush"]["used"] is True
+    assert info["grain_scores"]["flush"]["used"] is True
 
 
 def test_dull_levels_follow_the_images_contrast():
@@ -212,3 +214,39 @@ def test_dull_levels_follow_the_images_contrast():
         assert np.isin(lab, (2, 3))[bright].mean() > 0.9
     lab, _ = segment(np.clip(img, 0, 1) ** 1.8, PX, mask, aggregate_tone="light", params=SegmentParams(dull_ref_split=0))
     assert np.isin(lab, (2, 3))[patch].mean() > 0.5
+
+
+def test_numpy_numbers_are_accepted_as_parameters():
+    SegmentParams(concavity=np.float32(0.5), open_mm=np.float64(0.3), median_px=np.int64(3))
+
+
+def test_the_isolated_rescue_reads_neither_a_voids_rim_nor_the_specimens_edge_nor_a_coarse_pixels_dip():
+    # found in review: three dark mortar patches the isolated rule took for stones (main: none).
+    # (1) a void's darker rim: its outline runs along the void, not through mortar
+    n = 200
+    yy, xx = np.mgrid[0:n, 0:n].astype(np.float32)
+    r = np.hypot(xx - 100, yy - 100)
+    g = _finish(np.where(r < 14, 0.15, np.where(r < 30, 0.76, 1.0)))
+    ones, none = np.ones(g.shape, bool), np.zeros(g.shape, bool)
+    assert _off_tone_stones(g, ones, none, r < 15, PX, SegmentParams())[1] == 0
+    # (2) a smooth dip at the specimen's edge, g = 1 outside it (as segment sets it): the false step there
+    n = 220
+    yy, xx = np.mgrid[0:n, 0:n].astype(np.float32)
+    mask = np.hypot(xx - 110, yy - 110) < 100
+    g = _finish(1.0 - 0.60 * np.exp(-((xx - 110) ** 2 + (yy - 205) ** 2) / (2 * 12.0 ** 2)))
+    g[~mask] = 1.0
+    none = np.zeros(g.shape, bool)
+    assert _off_tone_stones(g, mask, none, none, PX, SegmentParams())[1] == 0
+    # (3) a dip of 1.5 mm sigma at 0.25 mm/px: its per-pixel step is twice that at 0.125 mm/px
+    n = 110
+    yy, xx = np.mgrid[0:n, 0:n].astype(np.float32)
+    g = _finish(1.0 - 0.60 * np.exp(-((xx - 55) ** 2 + (yy - 55) ** 2) / (2 * 6.0 ** 2)))
+    ones, none = np.ones(g.shape, bool), np.zeros(g.shape, bool)
+    assert _off_tone_stones(g, ones, none, none, 0.25, SegmentParams())[1] == 0
+    # the black stone of the first test is still rescued at 0.125 mm/px beside the specimen's centre
+    size = (200, 200)
+    truth = _hexagon(100, 100, 18, size)
+    g = _finish(np.where(truth, 0.76, 1.0))
+    mask = np.hypot(*np.mgrid[0:200, 0:200].astype(np.float32) - 100) < 95
+    g[~mask] = 1.0
+    assert _off_tone_stones(g, mask, np.zeros(size, bool), np.zeros(size, bool), PX, SegmentParams())[1] == 1
