@@ -721,14 +721,25 @@ def _off_tone_stones(g, mask, stone, void, pixel_mm, p, voids_elsewhere=False):
             # up to off_tone_isolated_contrast
             reg = lab > 0
             bnd = reg & ~(cv2.erode(reg.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
-            # not mortar beside the outline: a stone, a void (a void's dark rim is mortar) or the specimen's own
-            # edge (g is set to 1 outside it, a false step): within 3 px of any of them the outline is not
-            # "ringed by mortar", and the step below is read away from voids and the edge
-            other = stone | void | ~mask
+            # not mortar beside the outline: a stone or the specimen's own edge (g is set to 1 outside it, a false
+            # step): within 3 px of either the outline is not "ringed by mortar"; the step below is read away from
+            # voids and the edge
+            other = stone | ~mask
             by_stone = bnd & (cv2.dilate(other.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0)
             n_b = np.bincount(lab[bnd], minlength=n)
             n_bs = np.bincount(lab[by_stone], minlength=n)
             lone = faint & (n_bs <= p.off_tone_isolated_share * n_b) & (ratio <= p.off_tone_isolated_contrast)
+            if lone.any() and void.any():
+                # a void's dark rim is a ring round the void: a region whose holes hold void of a tenth of its own
+                # area is mortar (a black stone beside a void has the void outside it; one with dark specks read as
+                # void inside it holds far less, and keeps its chance)
+                from scipy.ndimage import binary_fill_holes
+
+                reg_l = lone[lab]
+                holes = binary_fill_holes(reg_l) & ~reg_l
+                _, near_h = nearest_label(np.where(reg_l, lab, 0))
+                n_hv = np.bincount(near_h[holes & void], minlength=n)
+                lone &= n_hv < 0.1 * stats[:, cv2.CC_STAT_AREA]  # the realistic photos' black stones hold specks
             if p.off_tone_isolated_step > 0 and lone.any():
                 # ... with a step edge of its own: the mean gradient within a pixel of its outline at least
                 # off_tone_isolated_step x its contrast to the ring (a step blurred by 1 px: 0.18; the
