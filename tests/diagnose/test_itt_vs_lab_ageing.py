@@ -5,24 +5,20 @@ errors fall beyond twice the lab ratio's standard error, and never on a null (F_
 lanes do not share lane 1's factor."""
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 
-SAMPLE = Path(__file__).resolve().parents[2] / "samples" / "itt_vs_lab.py"
+from _sample import load_itt_vs_lab
+
 LAB_D = {0: 3.5, 1: 3.0}  # lab displacement at peak (mm), STOA / LTOA, every lane
 LAB_P = {0: 19.0, 1: 21.5}  # lab peak load (kN)
 
 
 @pytest.fixture(scope="module")
 def ivl():
-    spec = importlib.util.spec_from_file_location("itt_vs_lab_sample", SAMPLE)
-    m = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(m)
-    return m
+    return load_itt_vs_lab()
 
 
 def _stats():

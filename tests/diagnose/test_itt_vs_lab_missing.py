@@ -4,21 +4,16 @@ its new parameter is resolved from its null (z ≥ 2). A missing, zero or NaN st
 parameter (the reviewer's case: ``all([])`` and z = inf had named it)."""
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 
 import pytest
 
-SAMPLE = Path(__file__).resolve().parents[2] / "samples" / "itt_vs_lab.py"
+from _sample import load_itt_vs_lab
 
 
 @pytest.fixture(scope="module")
 def ivl():
-    spec = importlib.util.spec_from_file_location("itt_vs_lab_sample", SAMPLE)
-    m = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(m)
-    return m
+    return load_itt_vs_lab()
 
 
 def _step(model, tokens, post_pct, theta=None, stderr=None, bic=None):
