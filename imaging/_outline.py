@@ -352,6 +352,12 @@ def background_distance(image):
 SEARCH_PX = 1200
 
 
+#: share of the image border that must fit one smooth background colour for the outline search
+BORDER_SHARE = 0.6
+#: below BORDER_SHARE, down to this share, only a circle whose edge lies on its arc for WEAK_INLIERS is taken
+BORDER_SHARE_WEAK = 0.45
+WEAK_INLIERS = 0.9
+
 def find_outline_photo(image, mode="auto"):
     """Find the specimen outline in a photo.
 
@@ -387,7 +393,11 @@ def find_outline_photo(image, mode="auto"):
 def _find_outline(image, mode="auto"):
     rows, cols = image.shape[:2]
     dist, sig, share = background_distance(image)
-    if share < 0.6 or sig > 0.06:
+    # a disc cut by the frame on two sides leaves less of the border to the background (51-59 % on the
+    # realistic table photos): from BORDER_SHARE_WEAK to BORDER_SHARE the search goes on, but only a circle
+    # that fits its arc closely is taken (a specimen filling the frame must not become a blob on a "background")
+    weak = BORDER_SHARE_WEAK <= share < BORDER_SHARE and sig <= 0.06 and mode != "rect"
+    if (share < BORDER_SHARE and not weak) or sig > 0.06:
         saw = (f"only {100 * share:.0f} % of it fits one smooth colour" if share < 0.6 else
                f"its colour scatters by {sig:.3f} about the best smooth surface, more than 0.06")
         why = f"the image border is not a uniform background ({saw}: the specimen may fill the frame)"
@@ -465,6 +475,10 @@ def _find_outline(image, mode="auto"):
             continue
         if mode != "rect":
             fit, seen = circle_from_blob(blob)
+            if weak and fit is not None and fit["ok"] and fit["inliers"] < WEAK_INLIERS:
+                seen = (f"on a border only {100 * share:.0f} % background, a circle needs {100 * WEAK_INLIERS:.0f} % "
+                        f"of its edge on the arc, this one {100 * fit['inliers']:.0f} %")
+                fit = None
             if fit is not None and fit["ok"]:
                 m = circle_mask(image.shape, (fit["cx"], fit["cy"]), fit["r"])
                 if tex_bias is not None:
@@ -485,7 +499,10 @@ def _find_outline(image, mode="auto"):
             break
     if best is None:
         return None, why
-    if mode == "circle":
+    if mode == "circle" or weak:
+        if weak:
+            why = (f"the image border is not a uniform background (only {100 * share:.0f} % of it fits one smooth "
+                   f"colour) and no circle fits closely ({why}): the specimen may fill the frame")
         return None, why
     m, c, w, h, fill = _rect_from_blob(best)
     if mode == "rect" or fill >= 0.93:

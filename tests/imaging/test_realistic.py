@@ -166,3 +166,19 @@ def test_black_stones_sparkle_does_not_pierce_them():
     res = process_image(core.image, diameter_mm=100.0, disk_mm=0.5)
     assert np.isin(res.labels, (2, 3))[black].mean() >= 0.65
     assert _agg_iou(res, core) >= 0.84 and np.count_nonzero(res.labels == 3) == 0
+
+
+def test_disc_cut_by_the_frame_on_an_uneven_table_with_half_its_border_free():
+    # photo-table-cut-left seed 6 at 0.125 mm/px: the disc cut by the frame leaves 55 % of the border to the
+    # uneven table, under the 60 % the background test asks; from 45 % a circle that fits its arc closely (90 %
+    # of its edge) is still taken (before: no outline at all)
+    from imaging._outline import BORDER_SHARE, background_distance, find_outline_photo
+
+    c = realistic_core("photo-table-cut-left", 6, pixel_mm=0.125)
+    im = np.asarray(c.image, np.float32) / 255.0
+    share = background_distance(im)[2]
+    assert share < BORDER_SHARE  # the case: a weak border
+    o, why = find_outline_photo(im)
+    assert o is not None and o.kind == "circle", why
+    assert abs(o.radius_px * 0.125 - 50.0) / 50.0 <= 0.02  # pixel size within 2 % from --diameter-mm 100
+    assert abs(o.visible_fraction - c.visible_fraction) <= 0.02
