@@ -16,7 +16,9 @@ Reads the data from ../shared (GPL-3.0: never copied here). Steps (docs/itt_vs_l
    similarity is diagnose.dem's (displacement and load × D_lab/D_section, rate / that);
 4. calibrate (diagnose.dem.fitting's Levenberg–Marquardt) ``stiffness`` and ``strength`` on lane 1 STOA;
    predict lanes 2–4 STOA and every lane's LTOA with the same factors; the row errors; the diagnosis of
-   what is missing; with softening bonds (``softening``) the ladder brittle → softening.
+   what is missing; with softening bonds (``softening``) the ladder brittle → softening;
+5. the ageing transfer (``--no-ageing-transfer`` to skip): ``mortar:ltoa`` fitted on lane 1's LTOA/STOA ratio of
+   the displacement at peak, lanes 2-4 held out; named in ``missing`` when it carries (JSON ``ageing_transfer``).
 
 Writes OUT.json ({"rows": [...], "missing": [...], ...}), OUT_DIR/curves.png and the run cache
 OUT_DIR/cache (a rerun is free). ``--slices N``: every ladder step's factors (no refit) with each lab specimen as
