@@ -243,24 +243,24 @@ class RunCache:
     def get(self, key, code, any_code=False):
         if not self.enabled:
             return None
-        mine = self.mem.setdefault(key, {})
+        mine = self.mem.get(key, {})
         if code in mine:
             return mine[code]
         if self.dir is not None:
             r = self._read(self._folder(key) / f"{code}.json", code)
             if r is not None:
-                mine[code] = r
+                self.mem.setdefault(key, {})[code] = r
                 return r
         if not any_code:
             return None
-        if mine:
-            return next(iter(mine.values()))
+        # any code (ASPHALT_DEM_CACHE_CODE=ignore): the newest entry — on disk by its time, in memory (no folder)
+        # the last one stored (dicts keep their insertion order)
         if self.dir is None or not self._folder(key).is_dir():
-            return None
+            return next(reversed(mine.values())) if mine else None
         for p in sorted(self._folder(key).glob("*.json"), key=lambda p: p.stat().st_mtime, reverse=True):
             r = self._read(p, p.stem)
             if r is not None:
-                mine[p.stem] = r
+                self.mem.setdefault(key, {})[p.stem] = r
                 return r
         return None
 

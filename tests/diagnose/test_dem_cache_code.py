@@ -132,6 +132,16 @@ def test_cache_hits_the_same_code_only(tmp_path):
     r2 = {**r, "peak_load_kN": 2.0, "code_version": "b" * 24}
     c.put(key, r2)
     assert RunCache(tmp_path).get(key, "b" * 24) == r2 and RunCache(tmp_path).get(key, "a" * 24) == r
+    # told to ignore the code, the newest entry is reused: on disk, and in a cache held in memory only
+    import os
+
+    os.utime(tmp_path / "ab" / key / f"{'a' * 24}.json", (1e9, 1e9))
+    assert c.get(key, "c" * 24, any_code=True) == r2 and RunCache(tmp_path).get(key, "c" * 24, any_code=True) == r2
+    m = RunCache(None)
+    m.put(key, r)
+    m.put(key, r2)
+    assert m.get(key, "c" * 24, any_code=True) == r2
+    assert m.get("ef" + "0" * 62, "a" * 24) is None and "ef" + "0" * 62 not in m.mem  # a miss leaves nothing behind
     # a result that does not say which code made it is not kept
     c.put("cd" + "0" * 62, {"status": "ok"})
     assert not (tmp_path / "cd").exists() and RunCache(tmp_path).get("cd" + "0" * 62, "a" * 24, any_code=True) is None
