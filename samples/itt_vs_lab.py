@@ -685,20 +685,25 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
         return {"status": "skipped", "reason": "the step has no stiffness factor"}
     stoa = {r["lane"]: r for r in step["rows"] if r["ltoa"] == 0}
 
-    def row_at(lane, ln_f, what):
+    def rows_at(pairs, what):
+        """The LTOA rows at [(lane, ln F)], every run of them in one batch (the cluster runs them side by side)."""
         if run_row is not None:
-            return run_row(lane, ln_f, what)
+            return [run_row(lane, ln_f, what) for lane, ln_f in pairs]
         from diagnose.dem.fitting import Problem
 
-        key = (lane, 1)
-        dsk = dataset_for(curves_csv, secs, stats[key]["specimens"], stack=a.stack)
-        st = start_params(bnd[(lane, PAV_FOR[1])], note=f"lane {lane} LTOA (pav 20) binder → mortar")
-        pk = Problem(dsk, st, runner, test=pooled_itt(dsk, ITT_OPTIONS))
-        model = pk.model(tokens)
-        th = np.asarray([theta[n] + (ln_f if n == "stiffness" else 0.0) for n in model.names], float)
-        res = pk.combine(run_lab_jobs(runner, pk.jobs(model, th), what))
-        row, _ = row_errors(dsk, res, lab_by_id, summ)
-        return row
+        setups = []
+        for lane, ln_f in pairs:
+            dsk = dataset_for(curves_csv, secs, stats[(lane, 1)]["specimens"], stack=a.stack)
+            st = start_params(bnd[(lane, PAV_FOR[1])], note=f"lane {lane} LTOA (pav 20) binder → mortar")
+            pk = Problem(dsk, st, runner, test=pooled_itt(dsk, ITT_OPTIONS))
+            model = pk.model(tokens)
+            th = np.asarray([theta[n] + (ln_f if n == "stiffness" else 0.0) for n in model.names], float)
+            setups.append((dsk, pk, pk.jobs(model, th)))
+        flat = iter(run_lab_jobs(runner, [j for _, _, jobs in setups for j in jobs], what))
+        return [row_errors(dsk, pk.combine([next(flat) for _ in jobs]), lab_by_id, summ)[0] for dsk, pk, jobs in setups]
+
+    def row_at(lane, ln_f, what):
+        return rows_at([(lane, ln_f)], what)[0]
 
     def ratio_err(lane, row, q):
         """(model LTOA/STOA ratio / the lab's − 1) × 100 of quantity q ('displacement_at_peak' or 'peak_load'):
@@ -762,21 +767,30 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
              if len(near) == 2 and near[1][0] != near[0][0] else None)  # % of the ratio per unit of ln F
     se = abs(ratio_se(1, "displacement_at_peak") / slope) if slope else None
     z = abs(best[0]) / se if se else 0.0
+    # the held-out lanes at F, and (where the binder sweeps are known) at the power form's factors, in one batch
+    lr = None
+    if bnd is not None and all((ln, p) in bnd and bnd[(ln, p)].get("G_star_1Hz_Pa") for ln in LANES for p in (0, 20)):
+        lr = {ln: math.log(bnd[(ln, 20)]["G_star_1Hz_Pa"] / bnd[(ln, 0)]["G_star_1Hz_Pa"]) for ln in LANES}
+        if not lr[1] > 0:
+            lr = None
+    km1 = best[0] / lr[1] if lr else None
+    pairs = [(lane, best[0]) for lane in LANES[1:]] + ([(lane, km1 * lr[lane]) for lane in LANES[1:]] if lr else [])
+    got = rows_at(pairs, f"ageing transfer: lanes {LANES[1]}-{LANES[-1]} LTOA at F {math.exp(best[0]):.3g}"
+                         + (" and at the power form's factors" if lr else ""))
     held = []
-    for lane in LANES[1:]:
+    for lane, ra in zip(LANES[1:], got):
         rb = next((r for r in step["rows"] if r["lane"] == lane and r["ltoa"] == 1), None) or {}
-        ra = row_at(lane, best[0], f"ageing transfer: lane {lane} LTOA at F {math.exp(best[0]):.3g}")
         held.append({"lane": lane, "ltoa": 1, "refused": ra.get("refused"),
-                     "lab_ratio": {q: lab_ratio(lane, q) for q in ("displacement_at_peak", "peak_load")},
-                     "lab_ratio_stderr_pct": {q: ratio_se(lane, q) for q in ("displacement_at_peak", "peak_load")},
-                     "ratio_error_pct": {side: {q: ratio_err(lane, r, q) for q in ("displacement_at_peak", "peak_load")}
+                     "lab_ratio": {q: lab_ratio(lane, q) for q in RATIO_QS},
+                     "lab_ratio_stderr_pct": {q: ratio_se(lane, q) for q in RATIO_QS},
+                     "ratio_error_pct": {side: {q: ratio_err(lane, r, q) for q in RATIO_QS}
                                          for side, r in (("before", rb), ("after", ra))},
                      "before": {q: rb.get(q) for q in AGE_KEYS}, "after": {q: ra.get(q) for q in AGE_KEYS}})
 
     # the held-out lanes whose runs gave both readings (a refused run is no evidence either way: listed, left out;
     # at least two lanes must remain)
     ran = [h for h in held if None not in [h["ratio_error_pct"][s][q] for s in ("before", "after")
-                                           for q in ("displacement_at_peak", "peak_load")]]
+                                           for q in RATIO_QS]]
 
     def mean_abs(side, q):
         v = [h["ratio_error_pct"][side][q] for h in ran]
@@ -785,30 +799,20 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
     summary = {q: {"before": mean_abs("before", q), "after": mean_abs("after", q),
                    "lab_ratio_stderr_pct": float(np.mean([h["lab_ratio_stderr_pct"][q] for h in ran or held])),
                    "lanes": [h["lane"] for h in ran]}
-               for q in ("displacement_at_peak", "peak_load")}
+               for q in RATIO_QS}
     # the same factor carried as a power of each lane's binder stiffening instead of per unit of ltoa: F_L =
     # r_L^(k−1), r the 20 h PAV binder's |G*| (25 °C, 1 Hz) over the unaged one's, k − 1 = ln F / ln r_1 from lane 1
     # (mortar:COL with COL = ln r: a one-parameter alternative, reported beside the named form, not used to name)
     power = None
-    if bnd is not None and all((ln, p) in bnd and bnd[(ln, p)].get("G_star_1Hz_Pa") for ln in LANES for p in (0, 20)):
-        lr = {ln: math.log(bnd[(ln, 20)]["G_star_1Hz_Pa"] / bnd[(ln, 0)]["G_star_1Hz_Pa"]) for ln in LANES}
-        if lr[1] > 0:
-            km1 = best[0] / lr[1]
-            pw = []
-            for h in held:
-                lane = h["lane"]
-                rp = row_at(lane, km1 * lr[lane], f"ageing transfer (power form): lane {lane} LTOA at F "
-                                                  f"{math.exp(km1 * lr[lane]):.3g}")
-                pw.append({"lane": lane, "factor": math.exp(km1 * lr[lane]), "binder_ratio": math.exp(lr[lane]),
-                           "refused": rp.get("refused"),
-                           "ratio_error_pct": {q: ratio_err(lane, rp, q) for q in ("displacement_at_peak", "peak_load")},
-                           "after": {q: rp.get(q) for q in AGE_KEYS}})
-            ok = [x for x in pw if None not in x["ratio_error_pct"].values()]
-            power = {"k": 1.0 + km1, "binder_ratio_lane1": math.exp(lr[1]), "held_out": pw,
-                     "lanes": [x["lane"] for x in ok],
-                     "held_out_mean_abs_ratio_error_pct": {
-                         q: (float(np.mean([abs(x["ratio_error_pct"][q]) for x in ok])) if len(ok) >= 2 else None)
-                         for q in ("displacement_at_peak", "peak_load")}}
+    if lr:
+        pw = [{"lane": lane, "factor": math.exp(km1 * lr[lane]), "binder_ratio": math.exp(lr[lane]),
+               "refused": rp.get("refused"), "ratio_error_pct": {q: ratio_err(lane, rp, q) for q in RATIO_QS},
+               "after": {q: rp.get(q) for q in AGE_KEYS}} for lane, rp in zip(LANES[1:], got[len(LANES) - 1:])]
+        ok = [x for x in pw if None not in x["ratio_error_pct"].values()]
+        power = {"k": 1.0 + km1, "binder_ratio_lane1": math.exp(lr[1]), "held_out": pw, "lanes": [x["lane"] for x in ok],
+                 "held_out_mean_abs_ratio_error_pct": {
+                     q: (float(np.mean([abs(x["ratio_error_pct"][q]) for x in ok])) if len(ok) >= 2 else None)
+                     for q in RATIO_QS}}
     d, pk_ = summary["displacement_at_peak"], summary["peak_load"]
     named = (z >= 2.0 and None not in (d["before"], d["after"], pk_["before"], pk_["after"])
              and d["before"] - d["after"] > 2.0 * d["lab_ratio_stderr_pct"]
@@ -820,9 +824,9 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
             "factor": math.exp(best[0]), "ln_factor": best[0], "ln_factor_stderr": se, "z": z, "at_bound": at_bound,
             "stderr_note": "the lab ratio's standard error (replicates of both conditions) over the slope of the "
                            "ratio's error in ln F; the section's own scatter is not in it (a lower bound)",
-            "fitted_on": {"lane": 1, "lab_ratio": {q: lab_ratio(1, q) for q in ("displacement_at_peak", "peak_load")},
+            "fitted_on": {"lane": 1, "lab_ratio": {q: lab_ratio(1, q) for q in RATIO_QS},
                           "search": [{"factor": math.exp(p[0]), "ratio_error_pct": {
-                              q: ratio_err(1, p[2], q) for q in ("displacement_at_peak", "peak_load")},
+                              q: ratio_err(1, p[2], q) for q in RATIO_QS},
                               **{q: p[2].get(q) for q in AGE_KEYS}} for p in sorted(pts, key=lambda p: p[0])]},
             "refused": refused, "held_out": held, "held_out_mean_abs_ratio_error_pct": summary, "power_form": power,
             "named": bool(named), "wall_s": time.perf_counter() - t0}
@@ -830,6 +834,8 @@ def ageing_transfer(step, stats, secs, bnd, curves_csv, lab_by_id, summ, runner,
 
 AGE_KEYS = ("peak_load_error_pct", "displacement_at_peak_error_pct", "peak_load_bias_pct",
             "displacement_at_peak_bias_pct", "post_peak_displacement_error_pct")
+#: the two ratios the ageing transfer reads, LTOA over STOA
+RATIO_QS = ("displacement_at_peak", "peak_load")
 
 
 #: the slices' runs go on until the load is below this fraction of their own peak, so the stack reaches its 65 %
